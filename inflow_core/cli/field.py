@@ -1,0 +1,175 @@
+"""``rotor-inflow field``: the induced velocity at points, from a model (a contract later tooling relies on)."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from ..errors import InflowConfigError
+from ..exact import EDGE_DISTANCE, exact_velocity
+from ..loading import Loading
+from ..spheroidal import Mode
+
+MODELS = ("exact",)
+MODES = ("linear",)
+
+_TAU = re.compile(r"^\s*(\d+)\s*,\s*(\d+)\s*(?:,\s*([cs]))?\s*=\s*(.+?)\s*$")
+
+
+def parse_tau(specs: list[str]) -> Loading:
+    """'M,N=VALUE' (cosine τ_N^M) or 'M,N,s=VALUE' (sine); VALUE real or complex ('1+0.5j')."""
+    coeffs: dict[Mode, complex] = {}
+    for spec in specs:
+        match = _TAU.match(spec)
+        if not match:
+            raise InflowConfigError(f"--tau {spec!r} is malformed; expected M,N=VALUE or M,N,s=VALUE")
+        m, n, kind, value = int(match[1]), int(match[2]), match[3] or "c", match[4]
+        try:
+            v = complex(value.replace(" ", ""))
+        except ValueError:
+            raise InflowConfigError(f"--tau {spec!r}: value {value!r} is not a number") from None
+        if n <= m or (n + m) % 2 == 0:
+            raise InflowConfigError(
+                f"--tau {spec!r}: mode m={m}, n={n} is not a loading mode; allowed are n > m >= 0 with n+m odd"
+            )
+        if kind == "s" and m == 0:
+            raise InflowConfigError(f"--tau {spec!r}: a sine coefficient needs m >= 1")
+        mode = Mode(m, n, kind)
+        coeffs[mode] = coeffs.get(mode, 0.0) + v
+    if not coeffs:
+        raise InflowConfigError("no loading given: pass at least one --tau M,N=VALUE")
+    return Loading(coeffs)
+
+
+def read_points(path: Path) -> np.ndarray:
+    """Points from a CSV with header x,y,z (rotor frame, lengths over R)."""
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InflowConfigError(f"cannot read points file {str(path)!r}: {exc.strerror}") from None
+    rows = list(csv.reader(text.splitlines()))
+    if not rows:
+        raise InflowConfigError(f"points file {str(path)!r} is empty; expected a header x,y,z")
+    header = [h.strip() for h in rows[0]]
+    if header != ["x", "y", "z"]:
+        raise InflowConfigError(f"points file {str(path)!r}: header is {','.join(header)!r}, expected 'x,y,z'")
+    pts = []
+    for lineno, row in enumerate(rows[1:], start=2):
+        if not row or all(not c.strip() for c in row):
+            continue
+        if len(row) != 3:
+            raise InflowConfigError(f"points file {str(path)!r} line {lineno}: expected 3 values, got {len(row)}")
+        try:
+            vals = [float(c) for c in row]
+        except ValueError:
+            raise InflowConfigError(f"points file {str(path)!r} line {lineno}: {row!r} is not numeric") from None
+        if not all(math.isfinite(v) for v in vals):
+            raise InflowConfigError(f"points file {str(path)!r} line {lineno}: {row!r} is not finite")
+        pts.append(vals)
+    if not pts:
+        raise InflowConfigError(f"points file {str(path)!r} has no points")
+    return np.array(pts)
+
+
+def parse_line(spec: str) -> np.ndarray:
+    """'X0,Y0,Z0:X1,Y1,Z1:N': N points evenly spaced from the first point to the second, ends included."""
+    parts = spec.split(":")
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        p0 = [float(v) for v in parts[0].split(",")]
+        p1 = [float(v) for v in parts[1].split(",")]
+        count = int(parts[2])
+        if len(p0) != 3 or len(p1) != 3:
+            raise ValueError
+    except ValueError:
+        raise InflowConfigError(f"--line {spec!r} is malformed; expected X0,Y0,Z0:X1,Y1,Z1:N") from None
+    if count < 1 or count > 10_000_000:
+        raise InflowConfigError(f"--line {spec!r}: N={count} must be in [1, 10000000]")
+    if not all(math.isfinite(v) for v in p0 + p1):
+        raise InflowConfigError(f"--line {spec!r}: coordinates must be finite")
+    t = np.linspace(0.0, 1.0, count)[:, None]
+    return np.array(p0) + t * (np.array(p1) - np.array(p0))
+
+
+def write_velocity_csv(path: Path, points: np.ndarray, velocity: np.ndarray) -> None:
+    """x,y,z,u,v,w (real) or x,y,z,u_re,u_im,v_re,v_im,w_re,w_im (complex); floats that round-trip."""
+    complex_out = np.iscomplexobj(velocity)
+    header = ["x", "y", "z"] + (
+        ["u_re", "u_im", "v_re", "v_im", "w_re", "w_im"] if complex_out else ["u", "v", "w"]
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        for p, vel in zip(points, velocity):
+            vals = list(p)
+            if complex_out:
+                for c in vel:
+                    vals += [c.real, c.imag]
+            else:
+                vals += list(vel)
+            writer.writerow([repr(float(v)) for v in vals])
+
+
+def _skew_rad(deg: float) -> float:
+    if not (math.isfinite(deg) and 0.0 <= deg <= 90.0):
+        raise InflowConfigError(f"--skew {deg!r} is out of range; allowed 0 <= skew <= 90 degrees")
+    return math.radians(deg)
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "field",
+        help="induced velocity (u, v, w) at points",
+        description="Induced velocity at points, rotor frame (x upstream, z down; lengths over R, velocities "
+        "over V∞ in linear mode).  w is the inflow λ, positive down.",
+    )
+    p.add_argument("--model", default="exact", help=f"model: {', '.join(MODELS)} (default exact)")
+    p.add_argument("--mode", default="linear", help=f"non-dimensional mode: {', '.join(MODES)} (default linear)")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--points", type=Path, help="CSV file with header x,y,z")
+    src.add_argument("--line", help="X0,Y0,Z0:X1,Y1,Z1:N, N points on a straight line")
+    p.add_argument("--skew", type=float, default=0.0, help="wake skew angle χ [deg], 0 to 90 (default 0)")
+    p.add_argument("--omega", type=float, default=0.0, help="reduced frequency ω R/V∞ [-] (default 0: steady)")
+    p.add_argument(
+        "--tau", action="append", default=[], metavar="M,N[,s]=VALUE", help="loading coefficient τ_N^M; repeat"
+    )
+    p.add_argument("--out", type=Path, required=True, help="output CSV")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None, help="progress bar")
+    p.set_defaults(execute=run)
+
+
+def run(args) -> int:
+    if args.model not in MODELS:
+        raise InflowConfigError(f"--model {args.model!r} is unknown; allowed: {', '.join(MODELS)}")
+    if args.mode not in MODES:
+        raise InflowConfigError(f"--mode {args.mode!r} is unknown; allowed: {', '.join(MODES)}")
+    skew = _skew_rad(args.skew)
+    if not (math.isfinite(args.omega) and args.omega >= 0.0):
+        raise InflowConfigError(f"--omega {args.omega!r} is out of range; allowed: finite and >= 0")
+    loading = parse_tau(args.tau)
+    points = read_points(args.points) if args.points is not None else parse_line(args.line)
+    disable = None if args.progress is None else not args.progress
+    with tqdm(total=len(points), unit="pt", disable=disable, file=sys.stderr, leave=False) as bar:
+
+        def progress(done, total):
+            bar.update(done - bar.n)
+
+        result = exact_velocity(points, loading, skew, args.omega, progress=progress)
+    write_velocity_csv(args.out, points, result.velocity)
+    if result.edge_adjusted:
+        print(
+            f"note: {result.edge_adjusted} point(s) within {EDGE_DISTANCE:g} R of the disk edge were evaluated "
+            f"at {EDGE_DISTANCE:g} R from it",
+            file=sys.stderr,
+        )
+    print(f"wrote {len(points)} points to {args.out}", file=sys.stderr)
+    return 0

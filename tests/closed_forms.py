@@ -1,0 +1,73 @@
+"""An independent reference for the exact solution: closed forms of Ψ_1^0 and Ψ_2^1 (cosine), differentiated by
+complex step, integrated along the stream line by QUADPACK (scipy.integrate.quad, adaptive; QAWO/QAWF for the
+oscillatory factor).  Shares no code with inflow_core (internal z-up frame, THEORY 3.1, 3.3, 6)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import integrate
+
+
+def _nu_eta(x, y, z):
+    a = 1.0 - (x * x + y * y + z * z)
+    root = np.sqrt(a * a + 4.0 * z * z)
+    if a.real > 0:
+        nu2, eta2 = (a + root) / 2.0, 2.0 * z * z / (a + root)
+    else:
+        eta2, nu2 = (-a + root) / 2.0, 2.0 * z * z / (-a + root)
+    sign = 1.0 if z.real >= 0 else -1.0
+    return sign * np.sqrt(nu2), np.sqrt(eta2)
+
+
+def psi_10(x, y, z):
+    """Ψ_1^0 = √3 ν (1 − η arccot η)  (THEORY 3.3 closed form of Q̄_1^0)."""
+    nu, eta = _nu_eta(x, y, z)
+    return np.sqrt(3.0) * nu * (1.0 - eta * np.arctan(1.0 / eta)) if eta != 0 else np.sqrt(3.0) * nu
+
+
+def psi_21(x, y, z):
+    """Ψ_2^1 cos = sqrt(15/2) x ν [1 − (3/2) η arccot η + η²/(2(1+η²))]  (Q̄_2^1 from I_1, I_2 in closed form)."""
+    nu, eta = _nu_eta(x, y, z)
+    acot = np.arctan(1.0 / eta) if eta != 0 else np.pi / 2
+    return np.sqrt(7.5) * x * nu * (1.0 - 1.5 * eta * acot + eta * eta / (2.0 * (1.0 + eta * eta)))
+
+
+def gradient(fun, p, h=1e-30):
+    """Complex-step gradient: exact to rounding for a real-analytic function."""
+    out = np.empty(3)
+    for k in range(3):
+        q = np.array(p, dtype=complex)
+        q[k] += 1j * h
+        out[k] = fun(*q).imag / h
+    return out
+
+
+def reference_velocity(fun, a_internal, skew_rad, omega=0.0):
+    """(1/V)∫_0^∞ ∇Ψ(a + sê) e^{−iωs} ds (V = 1), internal frame; complex (3,)."""
+    e = np.array([-np.sin(skew_rad), 0.0, np.cos(skew_rad)])
+    a = np.asarray(a_internal, float)
+
+    def g(s, k):
+        return gradient(fun, a + s * e)[k]
+
+    cuts = [0.0]
+    if a[2] < 0 and e[2] > 1e-12:
+        cuts.append(-a[2] / e[2])
+    cuts.append(cuts[-1] + 30.0)
+    out = np.zeros(3, dtype=complex)
+    opts = dict(limit=400, epsabs=1e-13, epsrel=1e-12)
+    for k in range(3):
+        for lo, hi in zip(cuts[:-1], cuts[1:]):
+            if omega == 0.0:
+                out[k] += integrate.quad(g, lo, hi, args=(k,), **opts)[0]
+            else:
+                c = integrate.quad(g, lo, hi, args=(k,), weight="cos", wvar=omega, **opts)[0]
+                s = integrate.quad(g, lo, hi, args=(k,), weight="sin", wvar=omega, **opts)[0]
+                out[k] += c - 1j * s
+        if omega == 0.0:
+            out[k] += integrate.quad(g, cuts[-1], np.inf, args=(k,), **opts)[0]
+        else:
+            c = integrate.quad(g, cuts[-1], np.inf, args=(k,), weight="cos", wvar=omega, limlst=200)[0]
+            s = integrate.quad(g, cuts[-1], np.inf, args=(k,), weight="sin", wvar=omega, limlst=200)[0]
+            out[k] += c - 1j * s
+    return out
