@@ -56,7 +56,7 @@ class QuadratureRule:
 
     order: int = 16
     reach: float = 40.0
-    asymptotic_kw: float = 20.0
+    asymptotic_kw: float = 40.0
     max_reach: float = 2000.0
     waves_per_panel: float = 1.0
 
@@ -172,7 +172,7 @@ def _panel_edges(a: np.ndarray, e_hat: np.ndarray, minima, s_reach: float, max_l
     e = np.unique(np.clip(np.array(edges), 0.0, s_reach))
     if np.isfinite(max_len):
         pieces = [e[:1]]
-        for lo, hi in zip(e[:-1], e[1:]):
+        for lo, hi in zip(e[:-1], e[1:], strict=False):
             k = int(np.ceil((hi - lo) / max_len))
             pieces.append(np.linspace(lo, hi, k + 1)[1:])
         e = np.concatenate(pieces)

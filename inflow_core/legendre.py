@@ -14,7 +14,7 @@ regular on the rotor axis.  The full functions P̄, Q̄ and their derivatives ar
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -35,8 +35,8 @@ __all__ = [
 
 #: Below this η the three-term recurrence in n is run forward (it is exact there, THEORY 3.3); at and above it,
 #: the continued fraction for the ratios Q̄_n/Q̄_{n−1} is used, because Q̄ is the recessive solution and the
-#: forward recurrence loses accuracy with η (6e-11 at η = 0.25 for n = 22).  0.1 keeps the forward error below 1e-13 for n <= 40
-#: (measured against mpmath in tests/test_legendre.py).
+#: forward recurrence loses accuracy with η (6e-11 at η = 0.25 for n = 22).  0.1 keeps the forward error below
+#: 1e-12 for n <= m + 17 (measured against mpmath in tests/test_legendre.py).
 ETA_SWITCH = 0.1
 
 #: Gauss–Legendre order for I_k(η) = ∫_0^{arccot η} sin^{2k−2}θ dθ (THEORY 3.3).  The integrand is entire, and on an
@@ -69,7 +69,7 @@ def _check_mn(m: int, n: int) -> None:
         raise InflowConfigError(f"harmonic indices need 0 <= m <= n, got m={m}, n={n}")
 
 
-@lru_cache(maxsize=None)
+@cache
 def h_coefficient(m: int, n: int) -> float:
     """H_n^m = (n+m−1)!! (n−m−1)!! / [(n+m)!! (n−m)!!]  (THEORY 2.1, [PH89])."""
     _check_mn(m, n)
@@ -82,14 +82,14 @@ def h_coefficient(m: int, n: int) -> float:
     return math.exp(log_h)
 
 
-@lru_cache(maxsize=None)
+@cache
 def k_coefficient(m: int, n: int) -> float:
     """Apparent-mass coefficient K_n^m: (2/π) H_n^m for n+m odd, (π/2) H_n^m for n+m even (THEORY 2.4)."""
     h = h_coefficient(m, n)
     return (2.0 / math.pi) * h if (n + m) % 2 == 1 else (math.pi / 2.0) * h
 
 
-@lru_cache(maxsize=None)
+@cache
 def _recurrence_factor(m: int, n_top: int) -> np.ndarray:
     """(2n+1) K_n^m for n = m … n_top (THEORY 3.3 recurrence), as a read-only array indexed by n − m."""
     out = np.array([(2 * n + 1) * k_coefficient(m, n) for n in range(m, n_top + 1)])
@@ -180,7 +180,7 @@ def radial_shape_phi(m: int, n: int, r) -> np.ndarray:
 # ------------------------------------------------------------------------------------------------------------------
 
 
-@lru_cache(maxsize=None)
+@cache
 def _gauss_unit(order: int) -> tuple[np.ndarray, np.ndarray]:
     x, w = np.polynomial.legendre.leggauss(order)
     return 0.5 * (x + 1.0), 0.5 * w
@@ -207,7 +207,8 @@ def _continued_fraction_terms(eta: np.ndarray) -> int:
     """Depth of the backward continued fraction for ρ_n = Q̄_n/Q̄_{n−1} (THEORY 3.3).
 
     The fraction ρ = 1/((2n+1)K η + ρ') contracts roughly by x² per level, with x the fixed point of
-    x = 1/(0.81 η + x) (since (2n+1)K_n^m → 8/π² for large n); 20 digits of contraction are requested (double precision needs 16).
+    x = 1/(0.81 η + x) (since (2n+1)K_n^m → 8/π² for large n); 20 digits of contraction are requested (double
+    precision needs 16).
     """
     eta_min = float(np.min(eta))
     c = 0.81 * eta_min
@@ -224,7 +225,7 @@ def _q_by_continued_fraction(m: int, n_max: int, eta: np.ndarray, q_mm: np.ndarr
     count = n_max - m + 1
     out = np.empty((count, eta.size))
     out[0] = q_mm
-    for lo, hi in zip(_CF_BANDS[:-1], _CF_BANDS[1:]):
+    for lo, hi in zip(_CF_BANDS[:-1], _CF_BANDS[1:], strict=False):
         band = (eta >= lo) & (eta < hi)
         if not np.any(band):
             continue

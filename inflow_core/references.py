@@ -1,6 +1,6 @@
 """Literature tags used in comments next to the code that implements them (STYLE 5).
 
-A test checks that every ``[TAG]`` used in the sources is defined here.
+A test checks that every literature tag (a bracketed upper-case name) used in the sources is defined here.
 """
 
 REFERENCES: dict[str, str] = {

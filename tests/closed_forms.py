@@ -53,21 +53,29 @@ def reference_velocity(fun, a_internal, skew_rad, omega=0.0):
     cuts = [0.0]
     if a[2] < 0 and e[2] > 1e-12:
         cuts.append(-a[2] / e[2])
-    cuts.append(cuts[-1] + 30.0)
+    cuts += [cuts[-1] + 30.0, cuts[-1] + 300.0]  # QAWF's tail estimate is only trusted where f is tiny
     out = np.zeros(3, dtype=complex)
-    opts = dict(limit=400, epsabs=1e-13, epsrel=1e-12)
+    opts = dict(limit=400, epsabs=1e-13, epsrel=1e-12, full_output=1)
+
+    def quad(lo, hi, k, **kw):
+        # full_output: QUADPACK reports its error estimate instead of warning when 1e-13 cannot be certified;
+        # the estimate itself must stay far below the 1e-6 the tests check (<= 3 %).
+        res = integrate.quad(g, lo, hi, args=(k,), **opts, **kw)
+        assert res[1] < 1e-8, f"reference quadrature error estimate {res[1]:.1e} too large"
+        return res[0]
+
     for k in range(3):
-        for lo, hi in zip(cuts[:-1], cuts[1:]):
+        for lo, hi in zip(cuts[:-1], cuts[1:], strict=False):
             if omega == 0.0:
-                out[k] += integrate.quad(g, lo, hi, args=(k,), **opts)[0]
+                out[k] += quad(lo, hi, k)
             else:
-                c = integrate.quad(g, lo, hi, args=(k,), weight="cos", wvar=omega, **opts)[0]
-                s = integrate.quad(g, lo, hi, args=(k,), weight="sin", wvar=omega, **opts)[0]
-                out[k] += c - 1j * s
+                out[k] += quad(lo, hi, k, weight="cos", wvar=omega) - 1j * quad(lo, hi, k, weight="sin", wvar=omega)
         if omega == 0.0:
-            out[k] += integrate.quad(g, cuts[-1], np.inf, args=(k,), **opts)[0]
+            out[k] += quad(cuts[-1], np.inf, k)
         else:
-            c = integrate.quad(g, cuts[-1], np.inf, args=(k,), weight="cos", wvar=omega, limlst=200)[0]
-            s = integrate.quad(g, cuts[-1], np.inf, args=(k,), weight="sin", wvar=omega, limlst=200)[0]
-            out[k] += c - 1j * s
+            tail = dict(weight="cos", wvar=omega, limlst=200)
+            c = integrate.quad(g, cuts[-1], np.inf, args=(k,), full_output=1, **tail)
+            s = integrate.quad(g, cuts[-1], np.inf, args=(k,), full_output=1, **{**tail, "weight": "sin"})
+            assert max(c[1], s[1]) < 3e-8, f"reference tail error estimate {max(c[1], s[1]):.1e} too large"
+            out[k] += c[0] - 1j * s[0]
     return out

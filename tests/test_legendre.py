@@ -96,7 +96,7 @@ def test_q_bar_derivative_matches_mpmath(m):
     for n in range(m, m + 12, 3):
         q0 = mp.legenq(n, m, mp.mpc(0, 0), type=3)
         for e in [0.0, 0.05, 0.5, 3.0, 50.0]:
-            ref = float((mp.diff(lambda t: mp.legenq(n, m, mp.mpc(0, t), type=3), e) / q0).real) if e > 0 else None
+            ref = float((mp.diff(lambda t, n=n: mp.legenq(n, m, mp.mpc(0, t), type=3), e) / q0).real) if e else None
             ours = float(q_bar_deriv(m, n, e))
             if ref is None:  # THEORY 3.3: Q̄'(0) = −1/K_n^m
                 assert ours == pytest.approx(-1.0 / k_coefficient(m, n), rel=1e-13)

@@ -12,7 +12,7 @@ from importlib.metadata import entry_points
 
 from .. import __version__
 from ..errors import InflowError
-from . import demo, field
+from . import accuracy, demo, field
 
 EXIT_USAGE = 2  # bad input: the message names the value (argparse uses 2 too)
 
@@ -20,7 +20,7 @@ BANNER = """\
 rotor-inflow: finite-state inflow for lifting rotors, and the exact potential-flow solution.
 
 examples:
-  rotor-inflow field --model exact --line -2,0,0:2,0,0:41 --skew 30 --tau 0,1=1 --out disk.csv
+  rotor-inflow field --model exact --line=-2,0,0:2,0,0:41 --skew 30 --tau 0,1=1 --out disk.csv
   rotor-inflow field --model exact --points P.csv --skew 60 --omega 1 --tau 0,1=1 --tau 1,2,s=0.2 --out o.csv
   rotor-inflow demo --out results
 """
@@ -34,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     field.register(sub)
     demo.register(sub)
+    accuracy.register(sub)
     for ep in entry_points(group="rotor_inflow.commands"):
         ep.load()(sub)
     return parser

@@ -109,7 +109,7 @@ def write_velocity_csv(path: Path, points: np.ndarray, velocity: np.ndarray) -> 
     with path.open("w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(header)
-        for p, vel in zip(points, velocity):
+        for p, vel in zip(points, velocity, strict=False):
             vals = list(p)
             if complex_out:
                 for c in vel:
@@ -136,7 +136,9 @@ def register(sub) -> None:
     p.add_argument("--mode", default="linear", help=f"non-dimensional mode: {', '.join(MODES)} (default linear)")
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--points", type=Path, help="CSV file with header x,y,z")
-    src.add_argument("--line", help="X0,Y0,Z0:X1,Y1,Z1:N, N points on a straight line")
+    src.add_argument(
+        "--line", help="X0,Y0,Z0:X1,Y1,Z1:N, N points on a straight line (write --line=-1,0,0:... if it starts with -)"
+    )
     p.add_argument("--skew", type=float, default=0.0, help="wake skew angle χ [deg], 0 to 90 (default 0)")
     p.add_argument("--omega", type=float, default=0.0, help="reduced frequency ω R/V∞ [-] (default 0: steady)")
     p.add_argument(

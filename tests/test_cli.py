@@ -1,0 +1,115 @@
+"""The CLI contract: `rotor-inflow field`, `demo`, `exact-accuracy`; bad input gives a named message and exit 2."""
+
+import csv
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from inflow_core.cli import main
+from inflow_core.exact import exact_velocity
+from inflow_core.loading import Loading
+from inflow_core.spheroidal import Mode
+
+
+def _read(path):
+    with open(path) as fh:
+        rows = list(csv.reader(fh))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+def test_field_line_steady_matches_the_library(tmp_path):
+    out = tmp_path / "o.csv"
+    code = main(["field", "--model", "exact", "--line=-2,0,0:2,0,0.5:9", "--skew", "30", "--tau", "0,1=1",
+                 "--tau", "1,2,s=0.25", "--out", str(out)])  # fmt: skip
+    assert code == 0
+    header, data = _read(out)
+    assert header == ["x", "y", "z", "u", "v", "w"]
+    pts = np.column_stack([np.linspace(-2, 2, 9), np.zeros(9), np.linspace(0, 0.5, 9)])
+    assert np.allclose(data[:, :3], pts, atol=0)
+    ref = exact_velocity(pts, Loading({Mode(0, 1): 1, Mode(1, 2, "s"): 0.25}), math.radians(30)).velocity
+    assert np.array_equal(data[:, 3:], ref)  # repr() round-trips every double
+
+
+def test_field_points_file_harmonic_columns(tmp_path):
+    pts = tmp_path / "P.csv"
+    pts.write_text("x,y,z\n0.1,0.2,-0.3\n0.5,0,0.4\n")
+    out = tmp_path / "o.csv"
+    assert main(["field", "--points", str(pts), "--skew", "60", "--omega", "1", "--tau", "0,1=1+0.5j",
+                 "--out", str(out)]) == 0  # fmt: skip
+    header, data = _read(out)
+    assert header == ["x", "y", "z", "u_re", "u_im", "v_re", "v_im", "w_re", "w_im"]
+    ref = exact_velocity(data[:, :3], Loading.elliptic(1 + 0.5j), math.radians(60), 1.0).velocity
+    assert np.allclose(data[:, 3::2] + 1j * data[:, 4::2], ref, rtol=0, atol=0)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--model", "vortex", "--line", "0,0,0:1,0,0:2", "--tau", "0,1=1"], "--model 'vortex' is unknown"),
+        (["--mode", "rotor", "--line", "0,0,0:1,0,0:2", "--tau", "0,1=1"], "--mode 'rotor' is unknown"),
+        (["--line", "0,0,0:1,0,0:2", "--tau", "0,2=1"], "m=0, n=2 is not a loading mode"),
+        (["--line", "0,0,0:1,0,0:2", "--tau", "1,2,s"], "malformed"),
+        (["--line", "0,0,0:1,0,0:2", "--tau", "0,1,s=1"], "sine coefficient needs m >= 1"),
+        (["--line", "0,0,0:1,0,0:2", "--tau", "0,1=abc"], "'abc' is not a number"),
+        (["--line", "0,0,0:1,0,0:2", "--tau", "0,1=1", "--skew", "91"], "--skew 91.0 is out of range"),
+        (["--line", "0,0,0:1,0,0:2", "--tau", "0,1=1", "--omega", "-2"], "--omega -2.0 is out of range"),
+        (["--line", "0,0,0:1,0:2", "--tau", "0,1=1"], "--line '0,0,0:1,0:2' is malformed"),
+        (["--line", "0,0,0:1,0,0:2"], "no loading given"),
+    ],
+)
+def test_bad_input_exits_2_naming_the_value(tmp_path, capsys, args, message):
+    code = main(["field", *args, "--out", str(tmp_path / "o.csv")])
+    assert code == 2
+    assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("a,b,c\n1,2,3\n", "header is 'a,b,c'"),
+        ("x,y,z\n1,2\n", "line 2: expected 3 values"),
+        ("x,y,z\n1,2,q\n", "line 2"),
+        ("x,y,z\n1,nan,3\n", "not finite"),
+        ("", "empty"),
+        ("x,y,z\n", "no points"),
+    ],
+)
+def test_malformed_points_file(tmp_path, capsys, content, message):
+    p = tmp_path / "P.csv"
+    p.write_text(content)
+    assert main(["field", "--points", str(p), "--tau", "0,1=1", "--out", str(tmp_path / "o.csv")]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_console_script_and_argparse_errors_exit_2(tmp_path):
+    exe = [sys.executable, "-m", "inflow_core.cli"]
+    ok = subprocess.run([*exe, "--version"], capture_output=True, text=True)
+    assert ok.returncode == 0 and "rotor-inflow" in ok.stdout
+    bad = subprocess.run([*exe, "field", "--skew", "x"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--skew" in bad.stderr
+
+
+def test_demo_writes_profiles_and_plot(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path), "--count", "7"]) == 0
+    names = {p.name for p in tmp_path.iterdir()}
+    for chi in (15, 30, 60, 75):
+        for level in ("on", "above", "below"):
+            assert f"exact_elliptic_chi{chi}_{level}.csv" in names
+    assert "exact_elliptic_profiles.png" in names
+    header, data = _read(tmp_path / "exact_elliptic_chi30_below.csv")
+    assert data.shape == (7, 6) and np.all(np.isfinite(data))
+    # below the disk the stream-line centre is shifted downstream by z tan χ
+    assert data[3, 0] == pytest.approx(-math.tan(math.radians(30)))
+
+
+def test_exact_accuracy_quick(tmp_path, capsys):
+    assert main(["exact-accuracy", "--quick", "--out", str(tmp_path)]) == 0
+    table = (tmp_path / "exact_accuracy.md").read_text()
+    assert "| 0 | 16 |" in table
+    import json
+
+    rows = json.loads((tmp_path / "exact_accuracy.json").read_text())
+    assert rows[-1]["order"] == 16 and rows[-1]["max_rel_error"] < 1e-10
