@@ -96,15 +96,24 @@ def from_spheroidal(nu, eta, psi) -> np.ndarray:
     return np.stack([rho * np.cos(psi), rho * np.sin(psi), nu * eta], axis=-1)
 
 
-def spheroidal_partials(nu, eta, rho) -> dict[str, np.ndarray]:
-    """Partial derivatives of (ν, η) with respect to z and ρ at fixed other cylindrical coordinates (THEORY 3.1)."""
-    nu, eta, rho = (np.asarray(v, float) for v in (nu, eta, rho))
+def spheroidal_partials(points, side=None) -> dict[str, np.ndarray]:
+    """Cartesian partial derivatives of ν and η at points (N, 3), internal frame (THEORY 3.1).
+
+    With u = ν² + η² and ρ = sqrt(x² + y²):  ∂ν/∂z = η(1−ν²)/u, ∂η/∂z = ν(1+η²)/u, ∂ν/∂ρ = −νρ/u, ∂η/∂ρ = ηρ/u,
+    and ∂/∂x = (x/ρ) ∂/∂ρ, ∂/∂y = (y/ρ) ∂/∂ρ for these axisymmetric coordinates (the 1/ρ cancels).
+    Keys: dnu_dx, dnu_dy, dnu_dz, deta_dx, deta_dy, deta_dz.  Singular on the disk edge only.
+    """
+    pts = _points(points)
+    x, y, _ = pts.T
+    nu, eta = to_spheroidal(pts, side)
     u = nu * nu + eta * eta
     return {
+        "dnu_dx": -nu * x / u,
+        "dnu_dy": -nu * y / u,
         "dnu_dz": eta * (1.0 - nu * nu) / u,
+        "deta_dx": eta * x / u,
+        "deta_dy": eta * y / u,
         "deta_dz": nu * (1.0 + eta * eta) / u,
-        "dnu_drho": -nu * rho / u,
-        "deta_drho": eta * rho / u,
     }
 
 

@@ -41,21 +41,18 @@ def test_disk_side_flag_and_outside_plane():
     assert nu[2] == 0.0 and eta[2] == pytest.approx(np.sqrt(3.0))
 
 
-def test_partials_match_finite_differences():
-    nu, eta = to_spheroidal(POINTS[:40])
-    rho = np.hypot(POINTS[:40, 0], POINTS[:40, 1])
-    d = spheroidal_partials(nu, eta, rho)
+def test_cartesian_partials_match_finite_differences():
+    pts = POINTS[:40]
+    d = spheroidal_partials(pts)
     h = 1e-6
-    for axis, key in ((2, "z"),):
-        up, dn = POINTS[:40].copy(), POINTS[:40].copy()
+    for axis, name in enumerate("xyz"):
+        up, dn = pts.copy(), pts.copy()
         up[:, axis] += h
         dn[:, axis] -= h
         (nu_u, eta_u), (nu_d, eta_d) = to_spheroidal(up), to_spheroidal(dn)
-        assert np.allclose(d[f"dnu_d{key}"], (nu_u - nu_d) / (2 * h), rtol=1e-5, atol=1e-6)
-        assert np.allclose(d[f"deta_d{key}"], (eta_u - eta_d) / (2 * h), rtol=1e-5, atol=1e-6)
-    scale = 1 + h / rho
-    (nu_u, eta_u) = to_spheroidal(POINTS[:40] * np.column_stack([scale, scale, np.ones(40)]))
-    assert np.allclose(d["dnu_drho"], (nu_u - nu) / h, rtol=1e-4, atol=1e-5)  # one-sided: error ~h f''
+        # central differences: truncation ~h² times the third derivative, rounding ~ε/h = 2e-10
+        assert np.allclose(d[f"dnu_d{name}"], (nu_u - nu_d) / (2 * h), rtol=1e-5, atol=1e-6)
+        assert np.allclose(d[f"deta_d{name}"], (eta_u - eta_d) / (2 * h), rtol=1e-5, atol=1e-6)
 
 
 def test_values_equal_p_bar_times_q_bar_times_trig():
