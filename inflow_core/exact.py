@@ -48,7 +48,7 @@ class QuadratureRule:
     """Knobs of the stream-line quadrature.
 
     order           Gauss–Legendre nodes per panel [-].
-    reach           S for ω = 0 [R]: panels out to S, then one mapped panel s = S/(1 − t).
+    reach           S − |a| for ω = 0 [R]: panels out to S, then one mapped panel s = S/(1 − t).
     asymptotic_kω   for ω > 0, S = max(reach, asymptotic_kω/ω): the neglected tail term is O(f'''(S)/ω⁴) ~ S^{-6}ω^{-4}.
     max_reach       S never exceeds this [R]; beyond it the mapped panel carries the oscillation (f(S) ~ S^{-3}).
     waves_per_panel panel length ≤ waves_per_panel · 2π/ω, so the oscillation is resolved by the Gauss rule.
@@ -56,7 +56,7 @@ class QuadratureRule:
 
     order: int = 16
     reach: float = 40.0
-    asymptotic_kw: float = 40.0
+    asymptotic_kw: float = 80.0
     max_reach: float = 2000.0
     waves_per_panel: float = 1.0
 
@@ -147,10 +147,16 @@ def _edge_minima(a: np.ndarray, e_hat: np.ndarray) -> list[list[tuple[float, flo
     return out
 
 
+#: Smallest grading step toward a near-singular point [R].  Where the line passes through the edge (d* = 0, e.g.
+#: at χ = 90° along the disk), the innermost panel of width h carries ∫ d^{-1/2} ~ 2 sqrt(h) with a few % Gauss
+#: error: 1e-12 keeps that near 1e-8, and keeps the nodes of that panel >= 2.6e-15 (10 ulp) off the edge.
+_GRADING_FLOOR = 1e-12
+
+
 def _graded(center: float, scale: float, lo: float, hi: float) -> list[float]:
     """Breakpoints center ± scale·2^j within [lo, hi] (geometric grading toward a near-singular point)."""
     pts = [center]
-    h = max(scale, EDGE_DISTANCE) * 0.5
+    h = max(scale, _GRADING_FLOOR) * 0.5
     while h < (hi - lo):
         for c in (center - h, center + h):
             if lo < c < hi:
@@ -170,6 +176,11 @@ def _panel_edges(a: np.ndarray, e_hat: np.ndarray, minima, s_reach: float, max_l
         if s_b < s_reach:
             edges.append(s_b)
     e = np.unique(np.clip(np.array(edges), 0.0, s_reach))
+    # merge breakpoints closer than rounding: a panel a few ulp wide puts all its nodes on its end point, which may
+    # be the edge itself
+    keep = np.concatenate([[True], np.diff(e) > 4e-16 * np.maximum(1.0, e[1:])])
+    e = e[keep]
+    e[-1] = s_reach
     if np.isfinite(max_len):
         pieces = [e[:1]]
         for lo, hi in zip(e[:-1], e[1:], strict=False):
@@ -242,20 +253,25 @@ def exact_velocity(
     a_all, n_adjusted = _keep_off_edge(rotor_to_internal(pts))
     k = omega / v_inf  # phase per unit length along the stream line
     if k > 0.0:
-        s_reach = min(max(rule.reach, rule.asymptotic_kw / k), rule.max_reach)
-        asymptotic_tail = k * s_reach >= rule.asymptotic_kw
+        base_reach = min(max(rule.reach, rule.asymptotic_kw / k), rule.max_reach)
+        asymptotic_tail = k * base_reach >= rule.asymptotic_kw
         max_len = rule.waves_per_panel * 2.0 * np.pi / k
     else:
-        s_reach, asymptotic_tail, max_len = rule.reach, False, np.inf
+        base_reach, asymptotic_tail, max_len = rule.reach, False, np.inf
+    # per point, S = |a| + base reach: the panels always pass the disk crossing and every close approach to the
+    # edge (both within |a| + 1 of the start), and the tail starts where the line is base_reach from the hub
+    reach_all = np.linalg.norm(a_all, axis=1) + base_reach
     t_gauss, w_gauss = _gauss(rule.order)
     result = np.zeros((pts.shape[0], 3), dtype=complex)
     total_nodes = 0
     chunk_points = 64
     for lo in range(0, pts.shape[0], chunk_points):
         a = a_all[lo : lo + chunk_points]
+        reach = reach_all[lo : lo + chunk_points]
         minima = _edge_minima(a, e_hat)
         node_s, node_w, owner = [], [], []
         for i in range(a.shape[0]):
+            s_reach = reach[i]
             edges = _panel_edges(a[i], e_hat, minima[i], s_reach, max_len)
             h = np.diff(edges)
             s = (edges[:-1, None] + h[:, None] * t_gauss).ravel()
@@ -272,11 +288,15 @@ def exact_velocity(
         w_all = np.concatenate(node_w)
         own = np.concatenate(owner)
         nodes = a[own] + s_all[:, None] * e_hat
+        on_edge = _edge_distance(nodes) < 1e-15  # safety net: a node on the edge itself carries ~sqrt(1e-15) weight
+        if np.any(on_edge):
+            nodes[on_edge] = (0.0, 0.0, 1.0)
+            w_all[on_edge] = 0.0
         g = _gradient_of_pressure(loading, nodes)
         contrib = np.zeros((a.shape[0], 3), dtype=complex)
         np.add.at(contrib, own, w_all[:, None] * g)
         if asymptotic_tail:
-            contrib += _asymptotic_tail(loading, a, e_hat, s_reach, k)
+            contrib += _asymptotic_tail(loading, a, e_hat, reach, k)
         result[lo : lo + chunk_points] = contrib / v_inf
         total_nodes += s_all.size
         if progress is not None:
@@ -287,18 +307,18 @@ def exact_velocity(
     return ExactResult(velocity=velocity, edge_adjusted=n_adjusted, nodes_per_point=total_nodes / max(len(pts), 1))
 
 
-def _asymptotic_tail(loading: Loading, a: np.ndarray, e_hat: np.ndarray, s_reach: float, k: float) -> np.ndarray:
+def _asymptotic_tail(loading: Loading, a: np.ndarray, e_hat: np.ndarray, s_reach: np.ndarray, k: float) -> np.ndarray:
     """∫_S^∞ f(s) e^{−iks} ds ≈ e^{−ikS} [f/(ik) + f'/(ik)² + f''/(ik)³] at S (integration by parts).
 
     f' and f'' by central differences with step S/20: f varies on the scale S there (f ~ S^{−3}), so the
     difference error is ~0.3 % of terms that are themselves O((kS)^{−1}) and O((kS)^{−2}) of the leading one.
     """
-    h = s_reach / 20.0
-    offsets = np.array([-h, 0.0, h])
-    nodes = (a[:, None, :] + (s_reach + offsets)[None, :, None] * e_hat).reshape(-1, 3)
+    h = (s_reach / 20.0)[:, None]
+    s3 = s_reach[:, None] + np.array([-1.0, 0.0, 1.0])[None, :] * h  # (N, 3)
+    nodes = (a[:, None, :] + s3[..., None] * e_hat).reshape(-1, 3)
     f = _gradient_of_pressure(loading, nodes).reshape(a.shape[0], 3, 3)
     f0 = f[:, 1]
     f1 = (f[:, 2] - f[:, 0]) / (2.0 * h)
     f2 = (f[:, 2] - 2.0 * f[:, 1] + f[:, 0]) / (h * h)
     ik = 1j * k
-    return np.exp(-ik * s_reach) * (f0 / ik + f1 / ik**2 + f2 / ik**3)
+    return np.exp(-ik * s_reach)[:, None] * (f0 / ik + f1 / ik**2 + f2 / ik**3)

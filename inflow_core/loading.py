@@ -40,7 +40,7 @@ class Loading:
 
     @classmethod
     def elliptic(cls, value: complex = 1.0) -> Loading:
-        """τ_1^0 = value: ΔP ∝ sqrt(1 − r²), uniform inflow in axial flow."""
+        """τ_1^0 = value: ΔP ∝ sqrt(1 − r²) (in axial flow the linear inflow is λ = Φ̃ = √3 τ sqrt(1 − r²))."""
         return cls({Mode(0, 1, "c"): value})
 
     @property

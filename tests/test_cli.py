@@ -58,6 +58,8 @@ def test_field_points_file_harmonic_columns(tmp_path):
         (["--line", "0,0,0:1,0,0:2", "--tau", "0,1=1", "--omega", "-2"], "--omega -2.0 is out of range"),
         (["--line", "0,0,0:1,0:2", "--tau", "0,1=1"], "--line '0,0,0:1,0:2' is malformed"),
         (["--line", "0,0,0:1,0,0:2"], "no loading given"),
+        (["--line", "0,0,0:1,0,0:2", "--tau", "0,1=1", "--tau", "0,1=2"], "is given twice"),
+        (["--line", "0,0,0:1,0,0:2", "--tau", "0,1=1j"], "complex --tau needs --omega > 0"),
     ],
 )
 def test_bad_input_exits_2_naming_the_value(tmp_path, capsys, args, message):

@@ -33,7 +33,10 @@ def _peak(v):
 @pytest.mark.parametrize("omega", [0.0, 1.0])
 @pytest.mark.parametrize(("mode", "fun"), [(Mode(0, 1), psi_10), (Mode(1, 2), psi_21)])
 def test_matches_independent_closed_form_and_quadpack(skew_deg, omega, mode, fun):
-    """Against closed-form Ψ_1^0, Ψ_2^1 integrated by QUADPACK: error <= 1e-6 of the profile's peak.
+    """Against closed-form Ψ_1^0, Ψ_2^1 integrated by QUADPACK: error <= 1e-6 of the local peak at every point.
+
+    The local peak of a point is the largest |v| among the points within 1.5 R of it (itself included), so the small
+    velocities far from the disk are held to their own scale.
 
     The reference shares no code with the solver (its own coordinates, complex-step gradients, adaptive QUADPACK
     with QAWF for the oscillatory tail), so agreement checks the basis, the frames and the quadrature at once.
@@ -41,7 +44,10 @@ def test_matches_independent_closed_form_and_quadpack(skew_deg, omega, mode, fun
     chi = math.radians(skew_deg)
     ours = exact_velocity(POINTS, Loading({mode: 1.0}), chi, omega).velocity
     ref = np.array([internal_to_rotor(reference_velocity(fun, rotor_to_internal(p), chi, omega)) for p in POINTS])
-    assert np.max(np.abs(ours - ref)) <= 1e-6 * _peak(ref)
+    size = np.max(np.abs(ref), axis=1)
+    near = np.linalg.norm(POINTS[:, None, :] - POINTS[None, :, :], axis=2) <= 1.5
+    local_peak = np.max(np.where(near, size[None, :], 0.0), axis=1)
+    assert np.all(np.max(np.abs(ours - ref), axis=1) <= 1e-6 * local_peak)
 
 
 @pytest.mark.parametrize("omega", [0.0, 0.5, 2.0])
@@ -50,7 +56,9 @@ def test_quadrature_refinement_converges(omega):
     loading = Loading({Mode(0, 1): 1.0, Mode(1, 2): 0.3, Mode(2, 5, "s"): -0.2, Mode(0, 3): 0.1})
     chi = math.radians(45)
     base = exact_velocity(POINTS, loading, chi, omega).velocity
-    fine = exact_velocity(POINTS, loading, chi, omega, rule=QuadratureRule(order=32, reach=80.0)).velocity
+    fine = exact_velocity(
+        POINTS, loading, chi, omega, rule=QuadratureRule(order=32, reach=80.0, asymptotic_kw=160.0)
+    ).velocity
     assert np.max(np.abs(base - fine)) <= 1e-8 * _peak(fine)
 
 
@@ -197,3 +205,41 @@ def test_bad_input_names_the_value():
         exact_velocity(np.zeros((2, 2)), Loading.elliptic(), 0.1)
     with pytest.raises(InflowConfigError, match="n\\+m even"):
         Loading({Mode(0, 2): 1.0})
+
+
+def test_axial_centreline_closed_form_far_into_the_wake():
+    """χ = 0, τ_1^0 = 1 on the axis: w = √3(1 − |z| arccot|z|) above, √3(1 + z arccot z) below (Φ̃ plus the jump 2√3).
+
+    A closed form of the velocity itself (not of Ψ), down to 200 R below the disk, beyond the default reach: the
+    stream line must still be split at the disk however far upstream the disk lies.
+    """
+    z = np.array([-3.0, -0.5, 0.0, 0.5, 5.0, 39.5, 45.0, 60.0, 200.0])
+    pts = np.column_stack([0 * z, 0 * z, z])
+    w = exact_velocity(pts, Loading.elliptic(), 0.0).velocity[:, 2]
+    az = np.abs(z)
+    with np.errstate(divide="ignore"):
+        acot = np.where(az > 0, np.arctan(1 / np.where(az > 0, az, 1)), np.pi / 2)
+    closed = np.where(z > 0, np.sqrt(3) * (1 + az * acot), np.sqrt(3) * (1 - az * acot))
+    assert np.allclose(w, closed, rtol=0, atol=1e-12)  # steady 16-node panels converge to rounding (README table)
+
+
+def test_wake_centre_at_high_skew_is_twice_the_disk_value():
+    """Steady elliptic loading, far down the skewed wake axis: λ → 2√3 (the far-wake doubling), for χ up to 89°."""
+    for chi, depth in ((60.0, 8.0), (85.0, 10.0), (89.0, 2.0)):
+        t = math.tan(math.radians(chi))
+        w = exact_velocity(np.array([[-depth * t, 0.0, depth]]), Loading.elliptic(), math.radians(chi)).velocity
+        assert w[0, 2] == pytest.approx(2 * math.sqrt(3), abs=2e-3 * max(1.0, 10 / depth))
+
+
+def test_edgewise_flow_on_the_disk_integrates_the_pressure():
+    """χ = 90°: the stream line runs along the upper surface, so ê·v = −Φ̃ (upper) at every on-disk point.
+
+    The line passes through the edge, where ∇Φ̃ ~ d^{-1/2}; the innermost graded panel leaves an error near 5e-8,
+    so the tolerance is 2e-7 (of a peak √3).
+    """
+    x = np.linspace(-0.95, 0.95, 39)
+    pts = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
+    v = exact_velocity(pts, Loading.elliptic(), math.pi / 2).velocity
+    phi_upper = math.sqrt(3) * np.sqrt(1 - x**2)
+    assert np.all(np.isfinite(v))
+    assert np.allclose(v[:, 0], -phi_upper, rtol=0, atol=2e-7)  # ê = +x in the rotor frame at χ = 90°

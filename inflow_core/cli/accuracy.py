@@ -39,7 +39,9 @@ def accuracy_table(orders=ORDERS, omegas=(0.0, 1.0), skew_deg: float = 45.0) -> 
     chi = math.radians(skew_deg)
     rows = []
     for omega in omegas:
-        ref = exact_velocity(pts, loading, chi, omega, rule=QuadratureRule(order=32, reach=80.0)).velocity
+        ref = exact_velocity(
+            pts, loading, chi, omega, rule=QuadratureRule(order=32, reach=80.0, asymptotic_kw=160.0)
+        ).velocity
         peak = float(np.max(np.abs(ref)))
         for order in orders:
             rule = QuadratureRule(order=order)

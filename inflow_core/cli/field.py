@@ -42,7 +42,9 @@ def parse_tau(specs: list[str]) -> Loading:
         if kind == "s" and m == 0:
             raise InflowConfigError(f"--tau {spec!r}: a sine coefficient needs m >= 1")
         mode = Mode(m, n, kind)
-        coeffs[mode] = coeffs.get(mode, 0.0) + v
+        if mode in coeffs:
+            raise InflowConfigError(f"--tau {spec!r}: coefficient m={m}, n={n}, {kind} is given twice")
+        coeffs[mode] = v
     if not coeffs:
         raise InflowConfigError("no loading given: pass at least one --tau M,N=VALUE")
     return Loading(coeffs)
@@ -158,6 +160,8 @@ def run(args) -> int:
     if not (math.isfinite(args.omega) and args.omega >= 0.0):
         raise InflowConfigError(f"--omega {args.omega!r} is out of range; allowed: finite and >= 0")
     loading = parse_tau(args.tau)
+    if args.omega == 0.0 and not loading.is_real:
+        raise InflowConfigError("a complex --tau needs --omega > 0 (a steady loading is real)")
     points = read_points(args.points) if args.points is not None else parse_line(args.line)
     disable = None if args.progress is None else not args.progress
     with tqdm(total=len(points), unit="pt", disable=disable, file=sys.stderr, leave=False) as bar:
