@@ -114,4 +114,5 @@ def test_exact_accuracy_quick(tmp_path, capsys):
     import json
 
     rows = json.loads((tmp_path / "exact_accuracy.json").read_text())
+    # 16 nodes per panel reach rounding in steady flow (1e-15 measured); 1e-10 leaves room for other machines
     assert rows[-1]["order"] == 16 and rows[-1]["max_rel_error"] < 1e-10

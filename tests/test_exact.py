@@ -71,7 +71,7 @@ def test_axial_flow_gives_pressure_pointwise():
     pts[:5, :2] *= 0.4  # on the disk
     lam = exact_velocity(pts, loading, 0.0).velocity[:, 2]
     phi = loading.vector().real @ basis_values(loading.modes, rotor_to_internal(pts))
-    assert np.allclose(lam, phi, rtol=0, atol=1e-12)
+    assert np.allclose(lam, phi, rtol=0, atol=1e-12)  # steady quadrature converges to rounding (README table)
 
 
 def test_high_frequency_limit_is_the_apparent_mass():
@@ -143,6 +143,7 @@ def test_linear_in_the_loading():
         va = exact_velocity(POINTS, a, chi, omega).velocity
         vb = exact_velocity(POINTS, b, chi, omega).velocity
         vab = exact_velocity(POINTS, a.scaled(2.0) + b.scaled(-3.0), chi, omega).velocity
+        # guards the loading bookkeeping (merging, scaling, complex τ): only rounding may differ
         assert np.allclose(vab, 2 * va - 3 * vb, rtol=0, atol=1e-12 * _peak(vab))
 
 
