@@ -34,7 +34,14 @@ from .frames import internal_to_rotor, rotor_to_internal
 from .loading import Loading
 from .spheroidal import basis_gradients
 
-__all__ = ["EDGE_DISTANCE", "QuadratureRule", "ExactResult", "exact_velocity", "upstream_direction"]
+__all__ = [
+    "EDGE_DISTANCE",
+    "QuadratureRule",
+    "ExactResult",
+    "exact_velocity",
+    "streamline_integrals",
+    "upstream_direction",
+]
 
 #: Field points closer than this to the disk edge (r = 1, z = 0) [R] are moved to exactly this distance from it,
 #: along the meridian line from the edge through the point (straight up if the point is on the edge).  The velocity
@@ -195,14 +202,12 @@ def _gauss(order: int) -> tuple[np.ndarray, np.ndarray]:
     return 0.5 * (x + 1.0), 0.5 * w
 
 
-def _gradient_of_pressure(loading: Loading, nodes: np.ndarray, chunk: int = 60000) -> np.ndarray:
-    """Σ τ ∇Ψ at nodes (K, 3), complex (K, 3), internal frame."""
-    modes = loading.modes
-    tau = loading.vector()
-    out = np.empty((nodes.shape[0], 3), dtype=complex)
+def _combined_gradients(modes, coeffs: np.ndarray, nodes: np.ndarray, chunk: int = 60000) -> np.ndarray:
+    """Σ_k coeffs[j, k] ∇Ψ_k at nodes: (J, K, 3), internal frame (J combinations of the modes)."""
+    out = np.empty((coeffs.shape[0], nodes.shape[0], 3), dtype=np.result_type(coeffs, float))
     for lo in range(0, nodes.shape[0], chunk):
         g = basis_gradients(modes, nodes[lo : lo + chunk])  # (modes, K, 3)
-        out[lo : lo + chunk] = np.tensordot(tau, g, axes=(0, 0))
+        out[:, lo : lo + chunk] = np.tensordot(coeffs, g, axes=(1, 0))
     return out
 
 
@@ -245,13 +250,31 @@ def exact_velocity(
     Returns velocities over V∞ in the rotor frame; w is the inflow λ, positive down.
     """
     pts = _check_inputs(points_rotor, skew_rad, omega, v_inf, loading)
+    coeffs = loading.vector()[None, :]
+    if loading.is_real:
+        coeffs = coeffs.real
+    integral, n_adjusted, nodes = streamline_integrals(
+        rotor_to_internal(pts), loading.modes, coeffs, skew_rad, omega / v_inf, rule, progress
+    )
+    velocity = internal_to_rotor(integral[0] / v_inf)
+    if omega == 0.0 and loading.is_real:
+        velocity = velocity.real.copy()
+    return ExactResult(velocity=velocity, edge_adjusted=n_adjusted, nodes_per_point=nodes)
+
+
+def streamline_integrals(a_internal, modes, coeffs, skew_rad: float, k: float = 0.0, rule=None, progress=None):
+    """∫_0^∞ Σ_k coeffs[j, k] ∇Ψ_k(a + s ê) e^{−iks} ds for J combinations: (J, N, 3) complex, internal frame.
+
+    The quadrature of ``exact_velocity`` (THEORY 6) for any basis functions, lifting or not: the MD in-plane
+    velocity maps use it with ê = ẑ (THEORY 4.6).  Returns (integrals, points moved off the edge, nodes/point).
+    """
     rule = rule or QuadratureRule()
     skew_rad = min(float(skew_rad), np.pi / 2)
     e_hat = upstream_direction(skew_rad)
     if skew_rad == np.pi / 2:
         e_hat[2] = 0.0  # exactly in the disk plane (cos(π/2) is 6e-17 in floating point)
-    a_all, n_adjusted = _keep_off_edge(rotor_to_internal(pts))
-    k = omega / v_inf  # phase per unit length along the stream line
+    coeffs = np.atleast_2d(coeffs)
+    a_all, n_adjusted = _keep_off_edge(np.asarray(a_internal, dtype=float))
     if k > 0.0:
         base_reach = min(max(rule.reach, rule.asymptotic_kw / k), rule.max_reach)
         asymptotic_tail = k * base_reach >= rule.asymptotic_kw
@@ -262,10 +285,11 @@ def exact_velocity(
     # edge (both within |a| + 1 of the start), and the tail starts where the line is base_reach from the hub
     reach_all = np.linalg.norm(a_all, axis=1) + base_reach
     t_gauss, w_gauss = _gauss(rule.order)
-    result = np.zeros((pts.shape[0], 3), dtype=complex)
+    n_pts = a_all.shape[0]
+    result = np.zeros((coeffs.shape[0], n_pts, 3), dtype=complex)
     total_nodes = 0
     chunk_points = 64
-    for lo in range(0, pts.shape[0], chunk_points):
+    for lo in range(0, n_pts, chunk_points):
         a = a_all[lo : lo + chunk_points]
         reach = reach_all[lo : lo + chunk_points]
         minima = _edge_minima(a, e_hat)
@@ -292,22 +316,20 @@ def exact_velocity(
         if np.any(on_edge):
             nodes[on_edge] = (0.0, 0.0, 1.0)
             w_all[on_edge] = 0.0
-        g = _gradient_of_pressure(loading, nodes)
-        contrib = np.zeros((a.shape[0], 3), dtype=complex)
-        np.add.at(contrib, own, w_all[:, None] * g)
+        g = _combined_gradients(modes, coeffs, nodes)  # (J, K, 3)
+        contrib = np.zeros((coeffs.shape[0], a.shape[0], 3), dtype=complex)
+        for j in range(coeffs.shape[0]):
+            np.add.at(contrib[j], own, w_all[:, None] * g[j])
         if asymptotic_tail:
-            contrib += _asymptotic_tail(loading, a, e_hat, reach, k)
-        result[lo : lo + chunk_points] = contrib / v_inf
+            contrib += _asymptotic_tail(modes, coeffs, a, e_hat, reach, k)
+        result[:, lo : lo + chunk_points] = contrib
         total_nodes += s_all.size
         if progress is not None:
-            progress(min(lo + chunk_points, pts.shape[0]), pts.shape[0])
-    velocity = internal_to_rotor(result)
-    if omega == 0.0 and loading.is_real:
-        velocity = velocity.real.copy()
-    return ExactResult(velocity=velocity, edge_adjusted=n_adjusted, nodes_per_point=total_nodes / max(len(pts), 1))
+            progress(min(lo + chunk_points, n_pts), n_pts)
+    return result, n_adjusted, total_nodes / max(n_pts, 1)
 
 
-def _asymptotic_tail(loading: Loading, a: np.ndarray, e_hat: np.ndarray, s_reach: np.ndarray, k: float) -> np.ndarray:
+def _asymptotic_tail(modes, coeffs, a: np.ndarray, e_hat: np.ndarray, s_reach: np.ndarray, k: float) -> np.ndarray:
     """∫_S^∞ f(s) e^{−iks} ds ≈ e^{−ikS} [f/(ik) + f'/(ik)² + f''/(ik)³] at S (integration by parts).
 
     f' and f'' by central differences with step S/20: f varies on the scale S there (f ~ S^{−3}), so the
@@ -316,9 +338,10 @@ def _asymptotic_tail(loading: Loading, a: np.ndarray, e_hat: np.ndarray, s_reach
     h = (s_reach / 20.0)[:, None]
     s3 = s_reach[:, None] + np.array([-1.0, 0.0, 1.0])[None, :] * h  # (N, 3)
     nodes = (a[:, None, :] + s3[..., None] * e_hat).reshape(-1, 3)
-    f = _gradient_of_pressure(loading, nodes).reshape(a.shape[0], 3, 3)
-    f0 = f[:, 1]
-    f1 = (f[:, 2] - f[:, 0]) / (2.0 * h)
-    f2 = (f[:, 2] - 2.0 * f[:, 1] + f[:, 0]) / (h * h)
+    f = _combined_gradients(modes, coeffs, nodes).reshape(coeffs.shape[0], a.shape[0], 3, 3)
+    f0 = f[:, :, 1]
+    h = h[None]
+    f1 = (f[:, :, 2] - f[:, :, 0]) / (2.0 * h)
+    f2 = (f[:, :, 2] - 2.0 * f[:, :, 1] + f[:, :, 0]) / (h * h)
     ik = 1j * k
-    return np.exp(-ik * s_reach)[:, None] * (f0 / ik + f1 / ik**2 + f2 / ik**3)
+    return np.exp(-ik * s_reach)[None, :, None] * (f0 / ik + f1 / ik**2 + f2 / ik**3)

@@ -1,0 +1,367 @@
+"""The finite-state model: precomputed matrices, mass flow and skew, loads, steady and frequency solutions.
+
+Equations (THEORY 4.4, 2.6, 7.1–7.2), per state set (cosine and sine separately):
+
+    M_NH α* + D V L(χ)⁻¹ M_NH α = D τ
+
+α holds the Nowak–He variables (the odd, Peters–He-like states α_n^m) followed by the even Morillo–Duffy states
+a_n^m.  τ is the potential loading coefficient of the odd states (τ = τPH/2); τ_even = 0 (THEORY 4.3, 10.2:
+the even functions carry no pressure jump).  Keeping only odd states gives M_NH = I, D = K⁻¹: Peters–He.
+
+Two non-dimensional modes (THEORY conventions):
+* linear: V = 1, χ given, time V∞t/R, velocities over V∞ (the paper's validation);
+* rotor:  V = diag(V_T, V_m, …) from μ, λ_f and the momentum mean inflow λ_m, χ = atan2(μ, λ_f + λ_m),
+          time Ωt, velocities over ΩR, loads over ρπR²(ΩR)² and ρπR³(ΩR)².
+
+A useful change of variables (used by the stepper and the steady solution): W := L⁻¹ M_NH α.  Then the equation
+reads L W* ≈ D(τ − V W) for frozen L, the steady state is simply W = V⁻¹ τ, and the momentum mean inflow is
+λ_m = (2/√3) W_(0,1) (THEORY 2.6), which gives λ_m = C_T/(2 V_T) in any steady state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InflowConfigError, InflowDimensionError
+from .legendre import radial_shape_phi
+from .loading import Loading
+from .matrices import StateMatrices, Truncation
+from .spheroidal import Mode
+
+__all__ = [
+    "MIN_MASS_FLOW",
+    "FlowCoefficients",
+    "FiniteStateModel",
+    "StateSet",
+    "check_matrix",
+]
+
+#: Floor of V_T and V_m [-] (rotor mode).  Momentum theory has no mass flow at the ideal autorotation point
+#: (λ_f + λ_m = 0, μ = 0) and a negative V_m inside the vortex-ring state; both would remove the damping of the
+#: states (time constant K/V → ∞ or growth).  The floor keeps every state decaying (time constant <= K/1e-3 ≈ 600
+#: rad) and finite; every use is counted in ``FlowCoefficients.clamped``.
+MIN_MASS_FLOW = 1e-3
+
+MEAN_INFLOW_GAIN = 2.0 / math.sqrt(3.0)  # λ_m = (2/√3) [L⁻¹ M_NH α]_(0,1)   THEORY 2.6, 4.4
+
+
+def check_matrix(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    """A float array of exactly ``shape``, finite, or InflowDimensionError/InflowConfigError naming it (STYLE 7)."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != shape:
+        raise InflowDimensionError(f"{name} has shape {arr.shape}, expected {shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InflowConfigError(f"{name} has non-finite entries")
+    return arr
+
+
+@dataclass(frozen=True)
+class FlowCoefficients:
+    """Mass-flow parameters and skew of one evaluation (THEORY 2.6).
+
+    V_T [-]    total flow through the disk, on the (0,1) equation
+    V_m [-]    mass-flow parameter, on every other equation
+    skew_rad   wake skew χ = atan2(μ, λ_f + λ_m) [rad]
+    X [-]      tan(χ/2)
+    clamped    how many of V_T, V_m were raised to MIN_MASS_FLOW (0, 1 or 2)
+    """
+
+    V_T: float
+    V_m: float
+    skew_rad: float
+    X: float
+    clamped: int = 0
+
+
+class StateSet:
+    """Precomputed data of one state set (cosine 'c' or sine 's') of a truncation (THEORY 12 set-up)."""
+
+    def __init__(self, truncation: Truncation, kind: str) -> None:
+        sm = StateMatrices(truncation, kind)
+        self.kind = kind
+        self.states = sm.states
+        self.size = sm.size
+        self.n_odd = sm.n_odd
+        n = self.size
+        self.gamma = check_matrix(f"Γ ({kind})", sm.gamma, (n, n))
+        self.D = check_matrix(f"D ({kind})", sm.D, (n, n))
+        self.M_NH = check_matrix(f"M_NH ({kind})", sm.M_NH, (n, n))
+        self.M_NH_inv = check_matrix(f"M_NH⁻¹ ({kind})", np.linalg.inv(sm.M_NH), (n, n))
+        self.A_inv = check_matrix(f"A⁻¹ ({kind})", np.linalg.inv(sm.A), (self.n_odd, self.n_odd))
+        self.S = np.diag(sm.S).copy()
+        # X-power exponents of L (THEORY 2.5): F = X^{p1} + sign X^{p2}, with p2 = −1 meaning "no second term"
+        r = np.array([s[0] for s in self.states])[:, None]
+        m = np.array([s[0] for s in self.states])[None, :]
+        lo = np.minimum(r, m)
+        sgn = np.where(lo % 2 == 0, 1.0, -1.0)
+        if kind == "c":
+            self.p1 = np.where(r == 0, m + 0 * r, np.abs(m - r))
+            self.sign = np.where(r == 0, 0.0, sgn)
+        else:
+            self.p1 = np.abs(m - r)
+            self.sign = -sgn
+        self.p2 = (m + r) + 0 * r
+        self.max_power = int(self.p2.max()) if n else 0
+        self.index_01 = self.states.index((0, 1)) if (0, 1) in self.states else None
+        self.is_odd = np.array([(mm + nn) % 2 == 1 for mm, nn in self.states])
+
+    def influence(self, x: float) -> np.ndarray:
+        """L(X) = (X^{p1} + sign X^{p2}) ∘ Γ (THEORY 2.5, 4.2)."""
+        xp = x ** np.arange(self.max_power + 1, dtype=float)
+        return (xp[self.p1] + self.sign * xp[self.p2]) * self.gamma
+
+    def influence_dx(self, x: float) -> np.ndarray:
+        """dL/dX."""
+        powers = np.arange(self.max_power + 1, dtype=float)
+        dxp = powers * np.where(powers > 0, x ** np.maximum(powers - 1, 0), 0.0)
+        return (dxp[self.p1] + self.sign * dxp[self.p2]) * self.gamma
+
+    def v_vector(self, flow: FlowCoefficients) -> np.ndarray:
+        """Diagonal of V: V_T on the (0,1) equation, V_m on every other (THEORY 2.6, 7.1)."""
+        v = np.full(self.size, flow.V_m)
+        if self.index_01 is not None:
+            v[self.index_01] = flow.V_T
+        return v
+
+    def md_coefficients(self, alpha: np.ndarray) -> np.ndarray:
+        """Morillo–Duffy coefficients a from NH states: a_odd = A⁻¹ α_odd, a_even = α_even (THEORY 4.4)."""
+        a = np.array(alpha, dtype=float, copy=True)
+        a[: self.n_odd] = self.A_inv @ alpha[: self.n_odd]
+        return a
+
+
+class FiniteStateModel:
+    """Huang–Peters finite-state inflow for one truncation (M_o, M_e); Peters–He when M_e is None.
+
+    Precomputes every skew-independent matrix once (THEORY 12); per evaluation only the X-powers of L(χ), V and λ_m
+    are formed.  Stateless: the time stepper (``inflow_core.stepper``) owns the state.
+    """
+
+    def __init__(self, odd: int = 12, even: int | None = 8) -> None:
+        self.truncation = Truncation(odd, even)
+        self.cos = StateSet(self.truncation, "c")
+        self.sin = StateSet(self.truncation, "s")
+        self.sets = (self.cos, self.sin)
+
+    # ---------------------------------------------------------------------------------------------------------
+    # mass flow and skew
+    # ---------------------------------------------------------------------------------------------------------
+    @staticmethod
+    def rotor_flow(lambda_m: float, mu: float, lambda_f: float) -> FlowCoefficients:
+        """V_T, V_m, χ from the mean inflow λ_m and the flight state μ, λ_f (THEORY 2.6, 7.1–7.2).
+
+        V_T = sqrt(μ² + (λ_f + λ_m)²), V_m = [μ² + (λ_f + λ_m)(λ_f + 2λ_m)]/V_T, χ = atan2(μ, λ_f + λ_m).
+        Both V are floored at MIN_MASS_FLOW (counted).  χ is taken in [0, π/2]: a wake blown up through the disk
+        (λ_f + λ_m < 0, windmill brake) is handled as its mirror image, and |μ| is used (μ >= 0 by convention).
+        """
+        for name, val in (("lambda_m", lambda_m), ("mu", mu), ("lambda_f", lambda_f)):
+            if not math.isfinite(val):
+                raise InflowConfigError(f"{name} must be finite, got {val!r}")
+        normal = lambda_f + lambda_m
+        mu = abs(mu)
+        v_t = math.hypot(mu, normal)
+        clamped = 0
+        if v_t < MIN_MASS_FLOW:
+            v_t_eff = MIN_MASS_FLOW
+            clamped += 1
+        else:
+            v_t_eff = v_t
+        v_m = (mu * mu + normal * (lambda_f + 2.0 * lambda_m)) / v_t_eff
+        if v_m < MIN_MASS_FLOW:
+            v_m = MIN_MASS_FLOW
+            clamped += 1
+        chi = math.atan2(mu, abs(normal)) if (mu > 0 or normal != 0) else 0.0
+        return FlowCoefficients(V_T=v_t_eff, V_m=v_m, skew_rad=chi, X=math.tan(chi / 2.0), clamped=clamped)
+
+    @staticmethod
+    def linear_flow(skew_rad: float) -> FlowCoefficients:
+        """Linear mode: V = 1, χ given (THEORY conventions)."""
+        if not (math.isfinite(skew_rad) and 0.0 <= skew_rad <= math.pi / 2 + 1e-12):
+            raise InflowConfigError(f"skew angle must be within [0, 90] deg, got {math.degrees(skew_rad)!r} deg")
+        chi = min(skew_rad, math.pi / 2)
+        return FlowCoefficients(V_T=1.0, V_m=1.0, skew_rad=chi, X=math.tan(chi / 2.0))
+
+    # ---------------------------------------------------------------------------------------------------------
+    # loads -> τ
+    # ---------------------------------------------------------------------------------------------------------
+    def tau_from_loading(self, loading: Loading) -> tuple[np.ndarray, np.ndarray]:
+        """State-ordered τ vectors (cos, sin) from potential coefficients; every mode must be an odd state."""
+        tau_c = np.zeros(self.cos.size, dtype=complex)
+        tau_s = np.zeros(self.sin.size, dtype=complex)
+        for mode, value in loading.coefficients.items():
+            target, vec = (self.cos, tau_c) if mode.kind == "c" else (self.sin, tau_s)
+            key = (mode.m, mode.n)
+            if key not in target.states:
+                raise InflowConfigError(
+                    f"loading mode (m={mode.m}, n={mode.n}) is outside the truncation (M_o={self.truncation.odd})"
+                )
+            vec[target.states.index(key)] += value
+        if loading.is_real:
+            return tau_c.real.copy(), tau_s.real.copy()
+        return tau_c, tau_s
+
+    def tau_from_rotor_coefficients(self, ct: float, cmx: float = 0.0, cmy: float = 0.0):
+        """τ from C_T and the hub roll (about x, advancing side down +) and pitch (about y, nose up +) moment
+        coefficients over ρπR³(ΩR)² (THEORY 2.3): τ_1^0 = (√3/4) C_T, τ_2^1 = ½ sqrt(15/2) C_c, τ_2^1s = ½
+        sqrt(15/2) C_s, with C_c = −C_M (pitch) and C_s = −C_L (roll)."""
+        for name, val in (("C_T", ct), ("roll moment coefficient", cmx), ("pitch moment coefficient", cmy)):
+            if not math.isfinite(val):
+                raise InflowConfigError(f"{name} must be finite, got {val!r}")
+        coeffs = {Mode(0, 1): math.sqrt(3.0) / 4.0 * ct}
+        if self.truncation.odd >= 1:
+            coeffs[Mode(1, 2, "c")] = 0.5 * math.sqrt(7.5) * (-cmy)
+            coeffs[Mode(1, 2, "s")] = 0.5 * math.sqrt(7.5) * (-cmx)
+        elif cmx or cmy:
+            raise InflowConfigError("hub moments need M_o >= 1 (the (1,2) states)")
+        return self.tau_from_loading(Loading(coeffs))
+
+    def tau_from_blade_forces(self, forces, r_bar, psi_blades, scale: float):
+        """τ from blade-element normal forces (THEORY 2.3).
+
+        forces      (N_b, N_e) normal (thrust-direction) force of each element [N] (or any unit, see ``scale``)
+        r_bar       (N_e,) element radii over R [-], 0 <= r̄ <= 1
+        psi_blades  (N_b,) blade azimuths ψ [rad] (from downstream, in the rotation direction)
+        scale       ρ Ω² R⁴ in the unit of ``forces`` [N]; τPH = Σ F φ trig / (π_m scale), τ = τPH/2
+        """
+        forces = np.asarray(forces, dtype=float)
+        r_bar = np.asarray(r_bar, dtype=float)
+        psi = np.asarray(psi_blades, dtype=float)
+        if forces.ndim != 2 or forces.shape != (psi.size, r_bar.size):
+            raise InflowDimensionError(
+                f"forces has shape {forces.shape}, expected (blades, elements) = ({psi.size}, {r_bar.size})"
+            )
+        if not (np.all(np.isfinite(forces)) and np.all(np.isfinite(psi)) and math.isfinite(scale) and scale > 0):
+            raise InflowConfigError("blade forces, azimuths and scale must be finite, scale > 0")
+        if np.any((r_bar < 0) | (r_bar > 1)):
+            raise InflowConfigError("element radii must lie in [0, 1] (over R)")
+        out = []
+        for sset, trig in ((self.cos, np.cos), (self.sin, np.sin)):
+            tau = np.zeros(sset.size)
+            for k, (m, n) in enumerate(sset.states[: sset.n_odd]):
+                phi = radial_shape_phi(m, n, r_bar)
+                weight = 1.0 / (2.0 * math.pi) if m == 0 else 1.0 / math.pi
+                tau[k] = 0.5 * weight * np.sum(forces * phi[None, :] * trig(m * psi)[:, None]) / scale
+            out.append(tau)
+        return out[0], out[1]
+
+    # ---------------------------------------------------------------------------------------------------------
+    # steady state and frequency response
+    # ---------------------------------------------------------------------------------------------------------
+    def steady_linear(self, tau_c, tau_s, skew_rad: float) -> tuple[np.ndarray, np.ndarray]:
+        """Steady NH states in linear mode: M_NH α = L τ (V = 1)."""
+        flow = self.linear_flow(skew_rad)
+        return tuple(self._steady_states(s, t, flow) for s, t in zip(self.sets, (tau_c, tau_s), strict=True))
+
+    def _steady_states(self, sset: StateSet, tau, flow: FlowCoefficients) -> np.ndarray:
+        tau = np.asarray(tau)
+        w = tau / sset.v_vector(flow)  # steady: V W = τ
+        return sset.M_NH_inv @ (sset.influence(flow.X) @ w)
+
+    def steady_rotor(self, tau_c, tau_s, mu: float, lambda_f: float, tol: float = 1e-14, max_iter: int = 200):
+        """Steady nonlinear state in rotor mode: λ_m solves λ_m = (2/√3) τ_1^0 / V_T(λ_m) (momentum theory).
+
+        Solved by bisection-safeguarded Newton on g(λ) = λ V_T(λ) − (2/√3) τ_1^0 (monotone where V_T is above its
+        floor).  Returns (α_c, α_s, λ_m, flow).
+        """
+        tau_c = np.asarray(tau_c, dtype=float)
+        t01 = float(tau_c[self.cos.index_01]) if self.cos.index_01 is not None else 0.0
+        target = MEAN_INFLOW_GAIN * t01  # = C_T/2 for τ_1^0 = (√3/4) C_T
+
+        def g(lam):
+            return lam * self.rotor_flow(lam, mu, lambda_f).V_T - target
+
+        # bracket: λ V_T(λ) is increasing in λ for λ_f + λ >= 0; search outward
+        lo, hi = -abs(lambda_f) - 1.0, abs(lambda_f) + 1.0 + math.sqrt(abs(target))
+        glo, ghi = g(lo), g(hi)
+        k = 0
+        while glo * ghi > 0 and k < 60:
+            lo, hi = lo * 2.0, hi * 2.0
+            glo, ghi = g(lo), g(hi)
+            k += 1
+        if glo * ghi > 0:
+            raise InflowConfigError(f"no steady mean inflow found for C_T-term {target!r}, mu={mu!r}")
+        # the physical root: the one closest to momentum theory's normal working state; take the largest root
+        # with λ_f + λ >= 0 when it exists, by bisection from the upper end
+        lam = _bisect(g, lo, hi, tol, max_iter)
+        flow = self.rotor_flow(lam, mu, lambda_f)
+        return self._steady_states(self.cos, tau_c, flow), self._steady_states(self.sin, tau_s, flow), lam, flow
+
+    def frequency_response(self, tau_c, tau_s, omega: float, flow: FlowCoefficients):
+        """Complex NH state amplitudes for loads τ̂ e^{iωt}: α̂ = (iω M_NH + D V L⁻¹ M_NH)⁻¹ D τ̂ (THEORY 12)."""
+        if not (math.isfinite(omega) and omega >= 0):
+            raise InflowConfigError(f"omega must be finite and >= 0, got {omega!r}")
+        out = []
+        for sset, tau in zip(self.sets, (tau_c, tau_s), strict=True):
+            L = sset.influence(flow.X)
+            v = sset.v_vector(flow)
+            # W-form: (iω L + D V) Ŵ = D τ̂, then M_NH α̂ = L Ŵ   (same as the THEORY 12 formula, no L⁻¹)
+            w = np.linalg.solve(1j * omega * L + sset.D * v[None, :], sset.D @ np.asarray(tau, dtype=complex))
+            out.append(sset.M_NH_inv @ (L @ w))
+        return out[0], out[1]
+
+    def mean_inflow(self, alpha_c, flow: FlowCoefficients) -> float:
+        """λ_m = (2/√3)[L⁻¹ M_NH α]_(0,1) for the cosine states (THEORY 2.6, 4.4)."""
+        if self.cos.index_01 is None:
+            return 0.0
+        w = np.linalg.solve(self.cos.influence(flow.X), self.cos.M_NH @ np.asarray(alpha_c))
+        return float(MEAN_INFLOW_GAIN * w[self.cos.index_01])
+
+    def consistent_mean_inflow(self, alpha_c, mu: float, lambda_f: float, guess: float = 0.0) -> float:
+        """The λ_m of a state in rotor mode: the root of λ = (2/√3)[L(χ(λ))⁻¹ M_NH α]_(0,1), χ = χ(λ, μ, λ_f).
+
+        (THEORY 2.6, 7.2: skew and mass flow from the states.)  Secant iterations from ``guess``; the reference
+        definition that the stepper reproduces to second order.
+        """
+
+        def g(lam):
+            return lam - self.mean_inflow(alpha_c, self.rotor_flow(lam, mu, lambda_f))
+
+        a, b = guess, guess + 1e-4
+        ga, gb = g(a), g(b)
+        for _ in range(50):
+            if gb == ga:
+                break
+            a, b = b, b - gb * (b - a) / (gb - ga)
+            ga, gb = gb, g(b)
+            if abs(b - a) <= 1e-15 * max(1.0, abs(b)):
+                break
+        return b
+
+    def rotor_rhs(self, alpha_c, alpha_s, tau_c, tau_s, mu: float, lambda_f: float, guess: float = 0.0):
+        """Continuous right-hand side α* = M_NH⁻¹ D(τ − V L⁻¹ M_NH α) with V, χ from the state's own λ_m.
+
+        Returns (dα_c, dα_s, λ_m).  For reference solutions (scipy ``solve_ivp``), not for the real-time path.
+        """
+        lam = self.consistent_mean_inflow(alpha_c, mu, lambda_f, guess)
+        flow = self.rotor_flow(lam, mu, lambda_f)
+        out = []
+        for sset, alpha, tau in zip(self.sets, (alpha_c, alpha_s), (tau_c, tau_s), strict=True):
+            w = np.linalg.solve(sset.influence(flow.X), sset.M_NH @ alpha)
+            out.append(sset.M_NH_inv @ (sset.D @ (tau - sset.v_vector(flow) * w)))
+        return out[0], out[1], lam
+
+    def pitt_peters_inflow(self, alpha_c, alpha_s) -> tuple[float, float, float]:
+        """(λ_0, λ_1c, λ_1s) of λ = λ_0 + r̄(λ_1c cos ψ + λ_1s sin ψ): √3 α_1^0, sqrt(15/2) α_2^1, sqrt(15/2) β_2^1
+        (THEORY 2.2); Galerkin coefficients, not area means."""
+        c, s = self.cos.states, self.sin.states
+        l0 = math.sqrt(3.0) * float(alpha_c[c.index((0, 1))])
+        l1c = math.sqrt(7.5) * float(alpha_c[c.index((1, 2))]) if (1, 2) in c else 0.0
+        l1s = math.sqrt(7.5) * float(alpha_s[s.index((1, 2))]) if (1, 2) in s else 0.0
+        return l0, l1c, l1s
+
+
+def _bisect(fun, lo: float, hi: float, tol: float, max_iter: int) -> float:
+    flo = fun(lo)
+    for _ in range(max_iter):
+        mid = 0.5 * (lo + hi)
+        fm = fun(mid)
+        if fm == 0.0 or (hi - lo) < tol * max(1.0, abs(mid)):
+            return mid
+        if (fm < 0) == (flo < 0):
+            lo, flo = mid, fm
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)

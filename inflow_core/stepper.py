@@ -1,0 +1,155 @@
+"""The fixed-step core: an L-stable, second-order step of the nonlinear finite-state equations.
+
+Scheme.  Over one step of length h the coefficients V and L(χ) are frozen at the *midpoint* estimate of the mean
+inflow, λ_mid = λ_m,k + ½(λ_m,k − λ_m,k−1) (explicit extrapolation of the slow scalar only; the first step uses
+λ_m,k).  Freezing a linear system's coefficients at the midpoint keeps second order (the exponential-midpoint /
+first Magnus idea).  The frozen linear system is advanced by the two-stage, stiffly accurate SDIRK of Alexander
+(γ = 1 − 1/√2): second order and L-stable (R(∞) = 0), so the fast high-harmonic modes are damped at any step,
+from Ω·dt = 0.01 to 1.5 and beyond.  Explicit Euler would need Ω·dt·50 V_m < 2 (THEORY 2.7).
+
+Each stage solves, in the W = L⁻¹ M_NH α variables of ``model``, (L + γ h D V) W_i = r_i, so L is never inverted
+and the stage matrix is formed elementwise from Γ; one LU per set and step, two triangular solves.  The new mean
+inflow is λ_m = (2/√3) W_2,(0,1) (THEORY 2.6) and with it the nonlinear mass flow of the next step.
+
+A fixed point of the step is exactly a steady state of the continuous equations (V W = τ with V, L at that state).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import lapack
+
+from .errors import InflowConfigError
+from .model import MEAN_INFLOW_GAIN, FiniteStateModel, FlowCoefficients, check_matrix
+
+__all__ = ["GAMMA_SDIRK", "CoreState", "FixedStepCore"]
+
+GAMMA_SDIRK = 1.0 - 1.0 / math.sqrt(2.0)  # Alexander's 2-stage SDIRK: order 2, L-stable
+
+
+@dataclass
+class CoreState:
+    """Everything the core carries from step to step (copyable, for FMU state get/set)."""
+
+    alpha_c: np.ndarray
+    alpha_s: np.ndarray
+    lambda_m: float = 0.0
+    lambda_m_prev: float | None = None
+    steps: int = 0
+    clamp_count: int = 0
+    flow: FlowCoefficients | None = field(default=None)
+
+    def copy(self) -> CoreState:
+        return CoreState(
+            self.alpha_c.copy(), self.alpha_s.copy(), self.lambda_m, self.lambda_m_prev, self.steps,
+            self.clamp_count, self.flow,
+        )  # fmt: skip
+
+
+class FixedStepCore:
+    """Advances the NH states of a ``FiniteStateModel`` by fixed steps.
+
+    mode 'rotor': inputs τ (state vectors), μ, λ_f; time in Ωt; V, χ from the states (nonlinear).
+    mode 'linear': inputs τ; V = 1, χ = ``skew_rad`` fixed; time V∞t/R.
+    """
+
+    def __init__(self, model: FiniteStateModel, dt: float, mode: str = "rotor", skew_rad: float = 0.0) -> None:
+        if not (math.isfinite(dt) and dt > 0):
+            raise InflowConfigError(f"step dt must be finite and > 0, got {dt!r}")
+        if mode not in ("rotor", "linear"):
+            raise InflowConfigError(f"mode must be 'rotor' or 'linear', got {mode!r}")
+        self.model = model
+        self.dt = float(dt)
+        self.mode = mode
+        self._linear_flow = model.linear_flow(skew_rad) if mode == "linear" else None
+        self._gdv = [GAMMA_SDIRK * self.dt * s.D for s in model.sets]  # γ h D, scaled by V column-wise per step
+        self._hd = [self.dt * s.D for s in model.sets]
+        self.state = self.initial_state()
+
+    def initial_state(self, lambda_m: float = 0.0) -> CoreState:
+        return CoreState(np.zeros(self.model.cos.size), np.zeros(self.model.sin.size), lambda_m, None)
+
+    def reset(self) -> None:
+        self.state = self.initial_state()
+
+    def flow_for(self, lambda_m: float, mu: float, lambda_f: float) -> FlowCoefficients:
+        if self.mode == "linear":
+            return self._linear_flow
+        return self.model.rotor_flow(lambda_m, mu, lambda_f)
+
+    def step(self, tau_c, tau_s, mu: float = 0.0, lambda_f: float = 0.0) -> CoreState:
+        """One step with loads τ (and flight state μ, λ_f in rotor mode) held over the step (zero-order hold)."""
+        st = self.state
+        tau_c = check_matrix("tau_c", tau_c, (self.model.cos.size,))
+        tau_s = check_matrix("tau_s", tau_s, (self.model.sin.size,))
+        lam_mid = st.lambda_m if st.lambda_m_prev is None else 1.5 * st.lambda_m - 0.5 * st.lambda_m_prev
+        flow = self.flow_for(lam_mid, mu, lambda_f)
+        new_alpha = []
+        w01 = st.lambda_m / MEAN_INFLOW_GAIN
+        for k, (sset, alpha, tau) in enumerate(zip(self.model.sets, (st.alpha_c, st.alpha_s), (tau_c, tau_s),
+                                                   strict=True)):  # fmt: skip
+            if sset.size == 0:
+                new_alpha.append(alpha)
+                continue
+            L = sset.influence(flow.X)
+            v = sset.v_vector(flow)
+            lu, piv, info = lapack.dgetrf(L + self._gdv[k] * v[None, :])
+            if info != 0:
+                raise InflowConfigError(f"stage matrix of the {sset.kind} set is singular (info={info})")
+            base = sset.M_NH @ alpha
+            d_tau = sset.D @ tau
+            w1, _ = lapack.dgetrs(lu, piv, base + GAMMA_SDIRK * self.dt * d_tau)
+            f1 = d_tau - (sset.D * v[None, :]) @ w1  # M_NH α*(stage 1) = D(τ − V W1)
+            w2, _ = lapack.dgetrs(lu, piv, base + (1.0 - GAMMA_SDIRK) * self.dt * f1 + GAMMA_SDIRK * self.dt * d_tau)
+            new_alpha.append(sset.M_NH_inv @ (L @ w2))
+            if k == 0 and sset.index_01 is not None:
+                w01 = w2[sset.index_01]
+                L_mid, w_mid = L, w2
+        if self.mode == "rotor":
+            new_lambda = float(MEAN_INFLOW_GAIN * w01)
+            if mu != 0.0 and self.model.cos.index_01 is not None:
+                new_lambda = self._consistent_mean_inflow(new_lambda, L_mid, w_mid, flow, mu, lambda_f)
+        else:
+            new_lambda = st.lambda_m
+        if not (np.all(np.isfinite(new_alpha[0])) and np.all(np.isfinite(new_alpha[1])) and math.isfinite(new_lambda)):
+            raise InflowConfigError("the step produced non-finite states; check the inputs")
+        self.state = CoreState(
+            new_alpha[0], new_alpha[1], new_lambda, st.lambda_m, st.steps + 1, st.clamp_count + flow.clamped, flow
+        )
+        return self.state
+
+    def _consistent_mean_inflow(self, lam0, L_mid, w_mid, flow_mid, mu, lambda_f) -> float:
+        """λ_m at the new state with L at its own skew: λ = (2/√3)[L(X(λ))⁻¹ M_NH α]_(0,1) (THEORY 2.6, 7.2).
+
+        W2 = L(X_mid)⁻¹ M_NH α is exact at X_mid; to first order in X − X_mid = O(h),
+        [L(X)⁻¹ b]_0 = W2_0 − (X − X_mid) e0ᵀ L⁻¹ L'(X_mid) W2, leaving an O(h²) error (second order kept).
+        The scalar equation is solved by secant iterations.
+        """
+        cos = self.model.cos
+        i0 = cos.index_01
+        lu, piv, info = lapack.dgetrf(L_mid)
+        if info != 0:
+            return lam0
+        e0 = np.zeros(cos.size)
+        e0[i0] = 1.0
+        row, _ = lapack.dgetrs(lu, piv, e0, trans=1)  # e0ᵀ L⁻¹
+        c = float(row @ (cos.influence_dx(flow_mid.X) @ w_mid))
+        w0 = float(w_mid[i0])
+
+        def g(lam):
+            x = self.model.rotor_flow(lam, mu, lambda_f).X
+            return lam - MEAN_INFLOW_GAIN * (w0 - (x - flow_mid.X) * c)
+
+        a, b = lam0, lam0 * (1.0 + 1e-6) + 1e-9
+        ga, gb = g(a), g(b)
+        for _ in range(8):
+            if gb == ga:
+                break
+            a, b = b, b - gb * (b - a) / (gb - ga)
+            ga, gb = gb, g(b)
+            if abs(b - a) <= 1e-15 * max(1.0, abs(b)):
+                break
+        return b
