@@ -75,6 +75,20 @@ class FixedStepCore:
     def reset(self) -> None:
         self.state = self.initial_state()
 
+    def initialize_steady(self, tau_c, tau_s, mu: float = 0.0, lambda_f: float = 0.0) -> CoreState:
+        """Start from the steady state of these inputs (rotor mode: momentum λ_m; linear mode: M_NH α = L τ).
+
+        Starting from rest in hover is legal but slow: with no mass flow V is floored at MIN_MASS_FLOW and the
+        states grow on the time scale K/V.  Importers should initialise here, as a trimmed simulation does.
+        """
+        if self.mode == "rotor":
+            a_c, a_s, lam, flow = self.model.steady_rotor(tau_c, tau_s, mu, lambda_f)
+        else:
+            a_c, a_s = self.model.steady_linear(tau_c, tau_s, self._linear_flow.skew_rad)
+            lam, flow = 0.0, self._linear_flow
+        self.state = CoreState(np.asarray(a_c, float), np.asarray(a_s, float), float(lam), None, 0, 0, flow)
+        return self.state
+
     def flow_for(self, lambda_m: float, mu: float, lambda_f: float) -> FlowCoefficients:
         if self.mode == "linear":
             return self._linear_flow

@@ -1,0 +1,165 @@
+"""The fixed-step core: L-stability, steady states, order of convergence, momentum theory (THEORY 2.6, 2.7, 12)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from inflow_core.errors import InflowConfigError, InflowDimensionError
+from inflow_core.model import MIN_MASS_FLOW, FiniteStateModel
+from inflow_core.stepper import GAMMA_SDIRK, FixedStepCore
+
+MODEL_SMALL = FiniteStateModel(6, 4)
+MODEL_FULL = FiniteStateModel(12, 8)
+
+
+def _run(core, tau_c, tau_s, steps, mu=0.0, lambda_f=0.0):
+    for _ in range(steps):
+        st = core.step(tau_c, tau_s, mu, lambda_f)
+    return st
+
+
+def test_sdirk_stability_function_is_l_stable():
+    """R(z) = (1 + (1−2γ) z)/(1 − γ z)² for y' = λy... |R| <= 1 on the left half plane and R(−∞) = 0."""
+    g = GAMMA_SDIRK
+
+    def r(z):
+        return (1 + (1 - 2 * g) * z) / (1 - g * z) ** 2
+
+    z = -np.logspace(-3, 8, 200)[:, None] + 1j * np.linspace(-1e3, 1e3, 41)[None, :]
+    assert np.all(np.abs(r(z)) <= 1 + 1e-12)
+    assert abs(r(-1e12)) < 1e-11
+    assert abs(r(-0.01) - math.exp(-0.01)) < 1e-6  # second order: error O(z³)
+
+
+@pytest.mark.parametrize("omega_dt", [0.01, 0.3, 1.5, 6.0])
+def test_no_growth_for_the_fastest_modes_of_12_8(omega_dt):
+    """Linear mode, χ = 60°: the zero-input response decays monotonically in norm bound for every step size.
+
+    The discrete amplification matrix of the frozen linear system, built by stepping unit vectors, has spectral
+    radius < 1 (all modes damped, the fastest ones by the L-stability of the scheme).
+    """
+    core = FixedStepCore(MODEL_FULL, omega_dt, mode="linear", skew_rad=math.radians(60))
+    n = MODEL_FULL.cos.size
+    amp = np.empty((n, n))
+    zero_c, zero_s = np.zeros(n), np.zeros(MODEL_FULL.sin.size)
+    for k in range(n):
+        core.state.alpha_c = np.eye(n)[k]
+        core.state.alpha_s = zero_s.copy()
+        core.state.lambda_m_prev = None
+        amp[:, k] = core.step(zero_c, zero_s).alpha_c
+    rho = max(abs(np.linalg.eigvals(amp)))
+    assert rho < 1.0
+    if omega_dt >= 1.5:  # the stiff high harmonics are damped hard, not merely bounded
+        lam = np.linalg.eigvals(np.linalg.solve(MODEL_FULL.cos.M_NH, MODEL_FULL.cos.D @ np.linalg.solve(
+            MODEL_FULL.cos.influence(math.tan(math.radians(30))), MODEL_FULL.cos.M_NH)))  # fmt: skip
+        fastest = lam[np.argmax(lam.real)]
+        assert fastest.real * omega_dt > 40  # these modes would make explicit Euler diverge (THEORY 2.7)
+
+
+def test_discrete_eigenvalues_follow_the_stability_function():
+    """Linear mode: eig(A_d) = R(−h eig(J)) for the frozen system, J = M_NH⁻¹ D L⁻¹ M_NH (STYLE 9 invariant)."""
+    h = 0.7
+    core = FixedStepCore(MODEL_SMALL, h, mode="linear", skew_rad=math.radians(35))
+    s = MODEL_SMALL.cos
+    n = s.size
+    amp = np.empty((n, n))
+    for k in range(n):
+        core.state.alpha_c = np.eye(n)[k]
+        core.state.lambda_m_prev = None
+        amp[:, k] = core.step(np.zeros(n), np.zeros(MODEL_SMALL.sin.size)).alpha_c
+    jac = np.linalg.solve(s.M_NH, s.D @ np.linalg.solve(s.influence(math.tan(math.radians(17.5))), s.M_NH))
+    g = GAMMA_SDIRK
+    z = -h * np.linalg.eigvals(jac)
+    expected = (1 + (1 - 2 * g) * z) / (1 - g * z) ** 2
+    got = np.linalg.eigvals(amp)
+    for e in expected:
+        assert np.min(np.abs(got - e)) < 1e-10
+
+
+@pytest.mark.parametrize(("mu", "lambda_f"), [(0.0, 0.0), (0.0, 0.03), (0.15, 0.01), (0.3, -0.02)])
+def test_discrete_steady_state_equals_the_continuous_one(mu, lambda_f):
+    """A fixed point of the step is the continuous steady state (momentum λ_m, states) to 1e-12."""
+    m = MODEL_SMALL
+    tau_c, tau_s = m.tau_from_rotor_coefficients(0.007, 4e-4, -3e-4)
+    a_c, a_s, lam, flow = m.steady_rotor(tau_c, tau_s, mu, lambda_f)
+    assert lam * flow.V_T == pytest.approx(0.007 / 2, rel=1e-12)  # momentum theory λ_m = C_T/(2 V_T)
+    core = FixedStepCore(m, 0.5)
+    core.state.lambda_m = 0.03
+    st = _run(core, tau_c, tau_s, 4000, mu, lambda_f)
+    assert st.lambda_m == pytest.approx(lam, rel=1e-12)
+    assert np.max(np.abs(st.alpha_c - a_c)) <= 1e-12 * np.max(np.abs(a_c))
+    assert np.max(np.abs(st.alpha_s - a_s)) <= 1e-12 * max(np.max(np.abs(a_c)), 1e-30)
+
+
+def test_hover_loading_step_settles_to_momentum_theory():
+    """Hover, (12, 8), C_T step 0.004 → 0.008: λ_m → sqrt(C_T/2).
+
+    In exact arithmetic the fixed point is exact (see the (6, 4) steady-state test at 1e-12).  With the even states
+    cond(M_NH) ≈ cond(L) ≈ 4e6 for (12, 8), so every step rounds the states at ~1e-10 relative and λ_m wanders by
+    ~1e-10 about the fixed point: the tolerance is that rounding floor.
+    """
+    m = MODEL_FULL
+    core = FixedStepCore(m, 0.25)
+    t1 = m.tau_from_rotor_coefficients(0.004)
+    core.initialize_steady(*t1)
+    _run(core, *t1, 50)
+    assert core.state.lambda_m == pytest.approx(math.sqrt(0.002), rel=2e-10)
+    t2 = m.tau_from_rotor_coefficients(0.008)
+    history = [core.step(*t2).lambda_m for _ in range(3000)]
+    assert history[-1] == pytest.approx(math.sqrt(0.004), rel=2e-10)
+    assert core.state.clamp_count == 0
+
+
+def test_second_order_convergence_against_a_tight_ode_solution():
+    """Forward flight (μ = 0.2, χ changing with λ_m), loading step from a trimmed state: the error at t = 4 falls by
+    4 each time the step halves (order 2), against solve_ivp (Radau, rtol 1e-10) of the continuous equations."""
+    m = MODEL_SMALL
+    mu, lf = 0.2, 0.02
+    tc, ts = m.tau_from_rotor_coefficients(0.008, 5e-4, -3e-4)
+    a0c, a0s, l0, _ = m.steady_rotor(*m.tau_from_rotor_coefficients(0.004), mu, lf)
+    nc = m.cos.size
+    guess = [l0]
+
+    def rhs(_t, y):
+        dc, ds, lam = m.rotor_rhs(y[:nc], y[nc:], tc, ts, mu, lf, guess=guess[0])
+        guess[0] = lam
+        return np.concatenate([dc, ds])
+
+    big_t = 4.0
+    ref = solve_ivp(rhs, (0, big_t), np.concatenate([a0c, a0s]), method="Radau", rtol=1e-10, atol=1e-13).y[:, -1]
+    errs = []
+    for h in (0.2, 0.1, 0.05):
+        core = FixedStepCore(m, h)
+        core.state.alpha_c, core.state.alpha_s, core.state.lambda_m = a0c.copy(), a0s.copy(), l0
+        st = _run(core, tc, ts, int(round(big_t / h)), mu, lf)
+        errs.append(np.max(np.abs(np.concatenate([st.alpha_c, st.alpha_s]) - ref)))
+    ratios = [errs[0] / errs[1], errs[1] / errs[2]]
+    assert all(3.5 < r < 4.6 for r in ratios), ratios  # 4 = 2² within the asymptotic range
+
+
+def test_vortex_ring_and_windmill_states_stay_finite_and_count_clamps():
+    m = MODEL_SMALL
+    tc, ts = m.tau_from_rotor_coefficients(0.006)
+    for lambda_f in np.linspace(-0.12, 0.05, 18):  # through λ_f + λ_m = 0 (ideal autorotation)
+        core = FixedStepCore(m, 1.0)
+        core.state.lambda_m = 0.05
+        st = _run(core, tc, ts, 300, 0.0, lambda_f)
+        assert np.all(np.isfinite(st.alpha_c)) and math.isfinite(st.lambda_m)
+        assert st.flow.V_T >= MIN_MASS_FLOW and st.flow.V_m >= MIN_MASS_FLOW
+    core = FixedStepCore(m, 1.0)  # start at rest in hover: V_T = 0 → floored, and counted
+    core.step(tc, ts, 0.0, 0.0)
+    assert core.state.clamp_count >= 1
+
+
+def test_inputs_are_validated_by_name_and_shape():
+    core = FixedStepCore(MODEL_SMALL, 0.1)
+    with pytest.raises(InflowDimensionError, match=r"tau_c has shape \(3,\), expected \(25,\)"):
+        core.step(np.zeros(3), np.zeros(MODEL_SMALL.sin.size))
+    with pytest.raises(InflowConfigError, match="tau_s has non-finite"):
+        core.step(np.zeros(MODEL_SMALL.cos.size), np.full(MODEL_SMALL.sin.size, np.nan))
+    with pytest.raises(InflowConfigError, match="dt must be finite and > 0"):
+        FixedStepCore(MODEL_SMALL, 0.0)
+    with pytest.raises(InflowConfigError, match="mu must be finite"):
+        core.step(np.zeros(MODEL_SMALL.cos.size), np.zeros(MODEL_SMALL.sin.size), float("inf"), 0.0)
