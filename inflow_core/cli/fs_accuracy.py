@@ -1,0 +1,138 @@
+"""``rotor-inflow fs-accuracy``: the finite-state field against the exact solution (linear mode).
+
+Cases: elliptic (τ_1^0 = 1) and (1,2) (τ_2^1 = 1) loadings, χ in {0, 15, 30, 45, 60, 75}°, ω in {0, 0.5, 1, 2}.
+Points on y = 0: the disk (39 points, |x| <= 0.95) and above it (41 points, |x| <= 2, at z = −0.1, −0.25, −0.5,
+−1, −1.5).  Errors are RMS over the points, in % of the peak |exact| of that component group on that surface.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..exact import exact_velocity
+from ..loading import Loading
+from ..model import FiniteStateModel
+from ..outputs import FieldMap
+from ..spheroidal import Mode
+
+SKEWS_DEG = (0, 15, 30, 45, 60, 75)
+OMEGAS = (0.0, 0.5, 1.0, 2.0)
+LOADINGS = {"elliptic": Loading.elliptic(), "(1,2)": Loading({Mode(1, 2): 1.0})}
+TRUNCATIONS = ((4, 2), (6, 4), (8, 6), (12, 8))
+ABOVE_Z = (-0.1, -0.25, -0.5, -1.0, -1.5)
+
+
+def surfaces() -> dict[str, np.ndarray]:
+    xd = np.linspace(-0.95, 0.95, 39)
+    xa = np.linspace(-2.0, 2.0, 41)
+    above = np.vstack([np.column_stack([xa, 0 * xa, np.full_like(xa, z)]) for z in ABOVE_Z])
+    return {"disk": np.column_stack([xd, 0 * xd, 0 * xd]), "above": above}
+
+
+def _rms_pct(fs: np.ndarray, ex: np.ndarray) -> float:
+    peak = float(np.max(np.abs(ex)))
+    return 100.0 * float(np.sqrt(np.mean(np.abs(fs - ex) ** 2))) / peak if peak > 0 else 0.0
+
+
+def exact_reference(skews=SKEWS_DEG, omegas=OMEGAS, loadings=LOADINGS) -> dict:
+    surf = surfaces()
+    return {
+        (name, chi, om, s): exact_velocity(pts, load, math.radians(chi), om).velocity
+        for name, load in loadings.items()
+        for chi in skews
+        for om in omegas
+        for s, pts in surf.items()
+    }
+
+
+def accuracy_rows(truncation=(12, 8), reference=None, skews=SKEWS_DEG, omegas=OMEGAS, loadings=LOADINGS):
+    """One row per (loading, χ, ω): RMS % errors of w on the disk and above, and of (u, v) on and above."""
+    reference = reference or exact_reference(skews, omegas, loadings)
+    model = FiniteStateModel(*truncation)
+    surf = surfaces()
+    maps = {s: FieldMap(model, pts) for s, pts in surf.items()}
+    rows = []
+    for name, load in loadings.items():
+        tau_c, tau_s = model.tau_from_loading(load)
+        for chi in skews:
+            chi_rad = math.radians(chi)
+            flow = model.linear_flow(chi_rad)
+            for om in omegas:
+                if om == 0.0:
+                    a_c, a_s = model.steady_linear(tau_c, tau_s, chi_rad)
+                else:
+                    a_c, a_s = model.frequency_response(tau_c, tau_s, om, flow)
+                row = {"truncation": list(truncation), "loading": name, "skew_deg": chi, "omega": om}
+                for s in surf:
+                    fs = maps[s].velocity(a_c, a_s, chi_rad)
+                    ex = reference[(name, chi, om, s)]
+                    row[f"w_{s}_pct"] = _rms_pct(fs[:, 2], ex[:, 2])
+                    row[f"uv_{s}_pct"] = _rms_pct(fs[:, :2], ex[:, :2])
+                rows.append(row)
+    return rows
+
+
+def markdown(rows) -> str:
+    lines = [
+        "| loading | χ [°] | ω | w on disk | w above | (u,v) on disk | (u,v) above |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['loading']} | {r['skew_deg']} | {r['omega']:g} | {r['w_disk_pct']:.2f} | {r['w_above_pct']:.2f} "
+            f"| {r['uv_disk_pct']:.2f} | {r['uv_above_pct']:.2f} |"
+        )
+    return "\n".join(lines)
+
+
+def convergence_markdown(summary) -> str:
+    lines = [
+        "| (M_o, M_e) | states cos+sin | max w on disk | max w above | max (u,v) above, χ <= 60° |",
+        "|---|---|---|---|---|",
+    ]
+    for s in summary:
+        lines.append(
+            f"| ({s['odd']}, {s['even']}) | {s['states']} | {s['w_disk_max_pct']:.2f} | {s['w_above_max_pct']:.2f} "
+            f"| {s['uv_above_max_pct_chi_le_60']:.2f} |"
+        )
+    return "\n".join(lines)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("fs-accuracy", help="finite-state field against the exact solution, tables to results/")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
+    p.set_defaults(execute=run)
+
+
+def run(args) -> int:
+    reference = exact_reference()
+    all_rows, summary = [], []
+    for odd, even in TRUNCATIONS:
+        rows = accuracy_rows((odd, even), reference)
+        all_rows += rows
+        model = FiniteStateModel(odd, even)
+        summary.append(
+            {
+                "odd": odd,
+                "even": even,
+                "states": model.cos.size + model.sin.size,
+                "w_disk_max_pct": max(r["w_disk_pct"] for r in rows),
+                "w_above_max_pct": max(r["w_above_pct"] for r in rows),
+                "uv_above_max_pct_chi_le_60": max(r["uv_above_pct"] for r in rows if r["skew_deg"] <= 60),
+            }
+        )
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "finite_state_accuracy.json").write_text(json.dumps({"rows": all_rows, "summary": summary}, indent=1))
+    detail = markdown([r for r in all_rows if tuple(r["truncation"]) == (12, 8)])
+    conv = convergence_markdown(summary)
+    (args.out / "finite_state_accuracy.md").write_text(conv + "\n\n" + detail + "\n")
+    print(conv)
+    print()
+    print(detail)
+    print(f"wrote {args.out / 'finite_state_accuracy.json'} and .md", file=sys.stderr)
+    return 0
