@@ -344,12 +344,19 @@ class FiniteStateModel:
         return out[0], out[1], lam
 
     def pitt_peters_inflow(self, alpha_c, alpha_s) -> tuple[float, float, float]:
-        """(λ_0, λ_1c, λ_1s) of λ = λ_0 + r̄(λ_1c cos ψ + λ_1s sin ψ): √3 α_1^0, sqrt(15/2) α_2^1, sqrt(15/2) β_2^1
-        (THEORY 2.2); Galerkin coefficients, not area means."""
+        """(λ_0, λ_1c, λ_1s) of λ ≈ λ_0 + r̄(λ_1c cos ψ + λ_1s sin ψ) on the disk (THEORY 2.2).
+
+        The pressure-weighted Galerkin projections of the whole on-disk NH inflow onto φ_1^0 and φ_2^1:
+        √3 α̃_1^0, sqrt(15/2) α̃_2^1, sqrt(15/2) β̃_2^1 with α̃ = (M_NH α)_odd = α_odd + M_oe a_even — the even
+        states are not zero on the disk, so α_odd alone is not the Peters–He coefficient once they are present.
+        Galerkin coefficients, not area means; λ_m is the momentum mean (THEORY 2.6).
+        """
+        gc = self.cos.M_NH @ np.asarray(alpha_c)
+        gs = self.sin.M_NH @ np.asarray(alpha_s)
         c, s = self.cos.states, self.sin.states
-        l0 = math.sqrt(3.0) * float(alpha_c[c.index((0, 1))])
-        l1c = math.sqrt(7.5) * float(alpha_c[c.index((1, 2))]) if (1, 2) in c else 0.0
-        l1s = math.sqrt(7.5) * float(alpha_s[s.index((1, 2))]) if (1, 2) in s else 0.0
+        l0 = math.sqrt(3.0) * float(gc[c.index((0, 1))].real)
+        l1c = math.sqrt(7.5) * float(gc[c.index((1, 2))].real) if (1, 2) in c else 0.0
+        l1s = math.sqrt(7.5) * float(gs[s.index((1, 2))].real) if (1, 2) in s else 0.0
         return l0, l1c, l1s
 
 

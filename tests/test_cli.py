@@ -49,7 +49,7 @@ def test_field_points_file_harmonic_columns(tmp_path):
     ("args", "message"),
     [
         (["--model", "vortex", "--line", "0,0,0:1,0,0:2", "--tau", "0,1=1"], "--model 'vortex' is unknown"),
-        (["--mode", "rotor", "--line", "0,0,0:1,0,0:2", "--tau", "0,1=1"], "--mode 'rotor' is unknown"),
+        (["--mode", "hover", "--line", "0,0,0:1,0,0:2", "--tau", "0,1=1"], "--mode 'hover' is unknown"),
         (["--line", "0,0,0:1,0,0:2", "--tau", "0,2=1"], "m=0, n=2 is not a loading mode"),
         (["--line", "0,0,0:1,0,0:2", "--tau", "1,2,s"], "malformed"),
         (["--line", "0,0,0:1,0,0:2", "--tau", "0,1,s=1"], "sine coefficient needs m >= 1"),
@@ -116,3 +116,51 @@ def test_exact_accuracy_quick(tmp_path, capsys):
     rows = json.loads((tmp_path / "exact_accuracy.json").read_text())
     # 16 nodes per panel reach rounding in steady flow (1e-15 measured); 1e-10 leaves room for other machines
     assert rows[-1]["order"] == 16 and rows[-1]["max_rel_error"] < 1e-10
+
+
+def test_rotor_mode_json_is_momentum_theory(capsys):
+    import json
+
+    assert main(["field", "--model", "finite-state", "--odd", "6", "--even", "4", "--mode", "rotor", "--ct", "0.008",
+                 "--json"]) == 0  # fmt: skip
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) == {"lambda_m", "skew_rad", "V_T", "V_m", "lambda_0", "lambda_1c", "lambda_1s"}
+    assert out["lambda_m"] == pytest.approx(math.sqrt(0.004), rel=1e-13)  # hover: sqrt(C_T/2)
+    assert out["V_m"] == pytest.approx(2 * out["lambda_m"], rel=1e-13) and out["skew_rad"] == 0.0
+    assert main(["field", "--model", "finite-state", "--mode", "rotor", "--ct", "0.008", "--mu", "0.2",
+                 "--lambda-f", "0.02", "--cmx", "3e-4", "--json"]) == 0  # fmt: skip
+    ff = json.loads(capsys.readouterr().out)
+    assert ff["lambda_m"] * ff["V_T"] == pytest.approx(0.004, rel=1e-12)  # λ_m = C_T/(2 V_T)
+    assert ff["lambda_1c"] > 0 and ff["lambda_1s"] < 0  # more inflow aft, and on the side the roll moment lifts
+
+
+def test_finite_state_field_matches_the_library(tmp_path):
+    from inflow_core.model import FiniteStateModel
+    from inflow_core.outputs import FieldMap
+
+    out = tmp_path / "fs.csv"
+    assert main(["field", "--model", "finite-state", "--odd", "6", "--even", "none", "--line=-1,0,-0.3:1,0,0:5",
+                 "--skew", "40", "--tau", "0,1=1", "--out", str(out)]) == 0  # fmt: skip
+    header, data = _read(out)
+    assert header == ["x", "y", "z", "u", "v", "w"]
+    model = FiniteStateModel(6, None)
+    a_c, a_s = model.steady_linear(*model.tau_from_loading(Loading.elliptic()), math.radians(40))
+    ref = FieldMap(model, data[:, :3]).velocity(a_c, a_s, math.radians(40))
+    assert np.array_equal(data[:, 3:], ref)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--model", "exact", "--mode", "rotor", "--ct", "0.01"], "needs --model finite-state"),
+        (["--model", "finite-state", "--mode", "rotor"], "needs --ct"),
+        (["--model", "finite-state", "--mode", "rotor", "--ct", "0.01", "--mu", "-0.1"], "--mu -0.1 is out of range"),
+        (["--model", "finite-state", "--mode", "rotor", "--ct", "nan"], "--ct nan must be finite"),
+        (["--model", "finite-state", "--even", "x", "--mode", "rotor", "--ct", "0.01"], "--even 'x'"),
+        (["--model", "finite-state", "--line", "0,0,0.5:0,0,1:2", "--tau", "0,1=1", "--out", "o.csv"],
+         "lies below the disk"),
+    ],
+)
+def test_finite_state_bad_input(capsys, args, message):
+    assert main(["field", *args]) == 2
+    assert message in capsys.readouterr().err

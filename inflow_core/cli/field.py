@@ -17,8 +17,8 @@ from ..exact import EDGE_DISTANCE, exact_velocity
 from ..loading import Loading
 from ..spheroidal import Mode
 
-MODELS = ("exact",)
-MODES = ("linear",)
+MODELS = ("exact", "finite-state")
+MODES = ("linear", "rotor")
 
 _TAU = re.compile(r"^\s*(\d+)\s*,\s*(\d+)\s*(?:,\s*([cs]))?\s*=\s*(.+?)\s*$")
 
@@ -136,7 +136,7 @@ def register(sub) -> None:
     )
     p.add_argument("--model", default="exact", help=f"model: {', '.join(MODELS)} (default exact)")
     p.add_argument("--mode", default="linear", help=f"non-dimensional mode: {', '.join(MODES)} (default linear)")
-    src = p.add_mutually_exclusive_group(required=True)
+    src = p.add_mutually_exclusive_group()
     src.add_argument("--points", type=Path, help="CSV file with header x,y,z")
     src.add_argument(
         "--line", help="X0,Y0,Z0:X1,Y1,Z1:N, N points on a straight line (write --line=-1,0,0:... if it starts with -)"
@@ -146,9 +146,86 @@ def register(sub) -> None:
     p.add_argument(
         "--tau", action="append", default=[], metavar="M,N[,s]=VALUE", help="loading coefficient τ_N^M; repeat"
     )
-    p.add_argument("--out", type=Path, required=True, help="output CSV")
+    p.add_argument("--out", type=Path, help="output CSV (needs --points or --line)")
+    p.add_argument("--odd", type=int, default=12, help="finite-state: highest odd harmonic M_o (default 12)")
+    p.add_argument("--even", default="8", help="finite-state: highest even harmonic M_e, or 'none' (default 8)")
+    p.add_argument("--ct", type=float, help="rotor mode: thrust coefficient C_T = T/(ρπR²(ΩR)²)")
+    p.add_argument("--mu", type=float, default=0.0, help="rotor mode: advance ratio μ (in-plane flow / ΩR)")
+    p.add_argument("--lambda-f", type=float, default=0.0, help="rotor mode: free-stream inflow λ_f, + down")
+    p.add_argument("--cmx", type=float, default=0.0, help="rotor mode: roll moment coefficient (advancing side down +)")
+    p.add_argument("--cmy", type=float, default=0.0, help="rotor mode: pitch moment coefficient (nose up +)")
+    p.add_argument("--json", action="store_true", help="rotor mode: print the steady state as JSON")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None, help="progress bar")
     p.set_defaults(execute=run)
+
+
+def _truncation(args) -> tuple[int, int | None]:
+    even = None if str(args.even).lower() == "none" else args.even
+    try:
+        even = None if even is None else int(even)
+    except ValueError:
+        raise InflowConfigError(f"--even {args.even!r} must be an integer or 'none'") from None
+    return args.odd, even
+
+
+def _points_from(args):
+    if args.points is not None:
+        return read_points(args.points)
+    if args.line is not None:
+        return parse_line(args.line)
+    return None
+
+
+def run_rotor(args) -> int:
+    """Nonlinear steady state in rotor mode (velocities over ΩR)."""
+    import json
+
+    from ..model import FiniteStateModel
+    from ..outputs import FieldMap
+
+    if args.model != "finite-state":
+        raise InflowConfigError("--mode rotor needs --model finite-state (the exact solution is linear)")
+    if args.ct is None:
+        raise InflowConfigError("--mode rotor needs --ct C_T")
+    for name in ("ct", "mu", "lambda_f", "cmx", "cmy"):
+        value = getattr(args, name)
+        if not math.isfinite(value):
+            raise InflowConfigError(f"--{name.replace('_', '-')} {value!r} must be finite")
+    if args.mu < 0:
+        raise InflowConfigError(f"--mu {args.mu!r} is out of range; allowed: mu >= 0")
+    model = FiniteStateModel(*_truncation(args))
+    tau_c, tau_s = model.tau_from_rotor_coefficients(args.ct, args.cmx, args.cmy)
+    a_c, a_s, lam, flow = model.steady_rotor(tau_c, tau_s, args.mu, args.lambda_f)
+    l0, l1c, l1s = model.pitt_peters_inflow(a_c, a_s)
+    summary = {
+        "lambda_m": lam, "skew_rad": flow.skew_rad, "V_T": flow.V_T, "V_m": flow.V_m,
+        "lambda_0": l0, "lambda_1c": l1c, "lambda_1s": l1s,
+    }  # fmt: skip
+    points = _points_from(args)
+    if points is not None:
+        if args.out is None:
+            raise InflowConfigError("--points/--line need --out")
+        vel = FieldMap(model, points).velocity(a_c, a_s, flow.skew_rad)
+        write_velocity_csv(args.out, points, vel)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for k, v in summary.items():
+            print(f"{k} = {v!r}")
+    return 0
+
+
+def run_finite_state_linear(args, points, loading, skew) -> np.ndarray:
+    from ..model import FiniteStateModel
+    from ..outputs import FieldMap
+
+    model = FiniteStateModel(*_truncation(args))
+    tau_c, tau_s = model.tau_from_loading(loading)
+    if args.omega == 0.0:
+        a_c, a_s = model.steady_linear(tau_c, tau_s, skew)
+    else:
+        a_c, a_s = model.frequency_response(tau_c, tau_s, args.omega, model.linear_flow(skew))
+    return FieldMap(model, points).velocity(a_c, a_s, skew)
 
 
 def run(args) -> int:
@@ -156,13 +233,22 @@ def run(args) -> int:
         raise InflowConfigError(f"--model {args.model!r} is unknown; allowed: {', '.join(MODELS)}")
     if args.mode not in MODES:
         raise InflowConfigError(f"--mode {args.mode!r} is unknown; allowed: {', '.join(MODES)}")
+    if args.mode == "rotor":
+        return run_rotor(args)
+    if args.out is None or (args.points is None and args.line is None):
+        raise InflowConfigError("linear mode needs --out and one of --points or --line")
     skew = _skew_rad(args.skew)
     if not (math.isfinite(args.omega) and args.omega >= 0.0):
         raise InflowConfigError(f"--omega {args.omega!r} is out of range; allowed: finite and >= 0")
     loading = parse_tau(args.tau)
     if args.omega == 0.0 and not loading.is_real:
         raise InflowConfigError("a complex --tau needs --omega > 0 (a steady loading is real)")
-    points = read_points(args.points) if args.points is not None else parse_line(args.line)
+    points = _points_from(args)
+    if args.model == "finite-state":
+        vel = run_finite_state_linear(args, points, loading, skew)
+        write_velocity_csv(args.out, points, vel if args.omega > 0 else vel.real)
+        print(f"wrote {len(points)} points to {args.out}", file=sys.stderr)
+        return 0
     disable = None if args.progress is None else not args.progress
     with tqdm(total=len(points), unit="pt", disable=disable, file=sys.stderr, leave=False) as bar:
 
