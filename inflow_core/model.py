@@ -107,10 +107,11 @@ class StateSet:
         self.max_power = int(self.p2.max()) if n else 0
         self.index_01 = self.states.index((0, 1)) if (0, 1) in self.states else None
         self.is_odd = np.array([(mm + nn) % 2 == 1 for mm, nn in self.states])
+        self._powers = np.arange(self.max_power + 1, dtype=float)
 
     def influence(self, x: float) -> np.ndarray:
         """L(X) = (X^{p1} + sign X^{p2}) ∘ Γ (THEORY 2.5, 4.2)."""
-        xp = x ** np.arange(self.max_power + 1, dtype=float)
+        xp = x**self._powers
         return (xp[self.p1] + self.sign * xp[self.p2]) * self.gamma
 
     def influence_dx(self, x: float) -> np.ndarray:
@@ -175,6 +176,19 @@ class FiniteStateModel:
             clamped += 1
         chi = math.atan2(mu, abs(normal)) if (mu > 0 or normal != 0) else 0.0
         return FlowCoefficients(V_T=v_t_eff, V_m=v_m, skew_rad=chi, X=math.tan(chi / 2.0), clamped=clamped)
+
+    @staticmethod
+    def skew_parameter(lambda_m: float, mu: float, lambda_f: float) -> tuple[float, float]:
+        """X = tan(χ/2) with χ = atan2(|μ|, |λ_f + λ_m|), and dX/dλ_m (THEORY 2.6)."""
+        n = lambda_f + lambda_m
+        mu = abs(mu)
+        r2 = mu * mu + n * n
+        if r2 == 0.0:
+            return 0.0, 0.0
+        chi = math.atan2(mu, abs(n))
+        x = math.tan(chi / 2.0)
+        dchi = -mu * math.copysign(1.0, n) / r2
+        return x, 0.5 * (1.0 + x * x) * dchi
 
     @staticmethod
     def linear_flow(skew_rad: float) -> FlowCoefficients:

@@ -119,6 +119,12 @@ class FieldMap:
         self.in_plane = in_plane
         if in_plane:
             self.uv = [self._in_plane_maps(s, internal) for s in model.sets]
+        # one stacked map for the per-step path: rows [NH λ; MD λ; u; v] × columns [cos states, sin states]
+        blocks = [np.hstack(self.nh), np.hstack(self.md)]
+        if in_plane:
+            blocks += [np.hstack([uv[0] for uv in self.uv]), np.hstack([uv[1] for uv in self.uv])]
+        self._stacked = np.vstack(blocks)
+        self._weight_cache: tuple[float, np.ndarray] | None = None
 
     def _in_plane_maps(self, sset: StateSet, internal: np.ndarray) -> np.ndarray:
         """(2, N, size) maps α → (u, v) in the rotor frame: u_rotor = −u_internal, v_rotor = v_internal."""
@@ -138,18 +144,16 @@ class FieldMap:
         return bh / (1.0 + bh)
 
     def velocity(self, alpha_c, alpha_s, skew_rad: float) -> np.ndarray:
-        alphas = (np.asarray(alpha_c), np.asarray(alpha_s))
-        lam_nh = sum(m @ a for m, a in zip(self.nh, alphas, strict=True))
-        lam_md = sum(m @ a for m, a in zip(self.md, alphas, strict=True))
-        wmd = self.md_weight(skew_rad)
-        lam = (1.0 - wmd) * lam_nh + wmd * lam_md
-        dtype = np.result_type(lam, float)
-        out = np.zeros((self.points.shape[0], 3), dtype=dtype)
-        out[:, 2] = lam
+        n = self.points.shape[0]
+        y = self._stacked @ np.concatenate([alpha_c, alpha_s])
+        if self._weight_cache is None or self._weight_cache[0] != skew_rad:
+            self._weight_cache = (skew_rad, self.md_weight(skew_rad))
+        wmd = self._weight_cache[1]
+        out = np.zeros((n, 3), dtype=y.dtype)
+        out[:, 2] = y[:n] + wmd * (y[n : 2 * n] - y[:n])  # (1 − w) λ_NH + w λ_MD
         if self.in_plane:
-            for maps, a in zip(self.uv, alphas, strict=True):
-                out[:, 0] += maps[0] @ a
-                out[:, 1] += maps[1] @ a
+            out[:, 0] = y[2 * n : 3 * n]
+            out[:, 1] = y[3 * n :]
         return out
 
     def normal_md(self, alpha_c, alpha_s) -> np.ndarray:

@@ -27,7 +27,21 @@ from .model import MEAN_INFLOW_GAIN, FiniteStateModel, FlowCoefficients, check_m
 
 __all__ = ["GAMMA_SDIRK", "CoreState", "FixedStepCore"]
 
+
+def _vector(name: str, value, size: int) -> np.ndarray:
+    """The fast path of check_matrix for the per-step inputs."""
+    if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.shape == (size,):
+        if not np.isfinite(value).all():
+            raise InflowConfigError(f"{name} has non-finite entries")
+        return value
+    return check_matrix(name, value, (size,))
+
 GAMMA_SDIRK = 1.0 - 1.0 / math.sqrt(2.0)  # Alexander's 2-stage SDIRK: order 2, L-stable
+
+#: The mean-inflow consistency correction needs e0ᵀL(X)⁻¹L'(X); it multiplies X − X_mid = O(h), so a value up to
+#: this many steps old (an O(8h) change in X) keeps the λ_m error O(h²): second order is kept, and one LU per
+#: step is saved.
+CONSISTENCY_REFRESH = 8
 
 
 @dataclass
@@ -41,11 +55,16 @@ class CoreState:
     steps: int = 0
     clamp_count: int = 0
     flow: FlowCoefficients | None = field(default=None)
+    #: cached e0ᵀL⁻¹L'(X) at X = consistency_x for the mean-inflow consistency correction (refreshed every
+    #: CONSISTENCY_REFRESH steps; part of the state so that a restored state continues bit for bit)
+    consistency_row: np.ndarray | None = None
+    consistency_x: float = 0.0
 
     def copy(self) -> CoreState:
+        row = None if self.consistency_row is None else self.consistency_row.copy()
         return CoreState(
             self.alpha_c.copy(), self.alpha_s.copy(), self.lambda_m, self.lambda_m_prev, self.steps,
-            self.clamp_count, self.flow,
+            self.clamp_count, self.flow, row, self.consistency_x,
         )  # fmt: skip
 
 
@@ -65,8 +84,9 @@ class FixedStepCore:
         self.dt = float(dt)
         self.mode = mode
         self._linear_flow = model.linear_flow(skew_rad) if mode == "linear" else None
-        self._gdv = [GAMMA_SDIRK * self.dt * s.D for s in model.sets]  # γ h D, scaled by V column-wise per step
-        self._hd = [self.dt * s.D for s in model.sets]
+        # per set: the matrices of the last coefficients (X, V_T, V_m); reused only when they are identical, so the
+        # cache never changes a result (linear mode and a steady trim reuse them every step)
+        self._cache: list = [None, None]
         self.state = self.initial_state()
 
     def initial_state(self, lambda_m: float = 0.0) -> CoreState:
@@ -97,73 +117,79 @@ class FixedStepCore:
     def step(self, tau_c, tau_s, mu: float = 0.0, lambda_f: float = 0.0) -> CoreState:
         """One step with loads τ (and flight state μ, λ_f in rotor mode) held over the step (zero-order hold)."""
         st = self.state
-        tau_c = check_matrix("tau_c", tau_c, (self.model.cos.size,))
-        tau_s = check_matrix("tau_s", tau_s, (self.model.sin.size,))
+        tau_c = _vector("tau_c", tau_c, self.model.cos.size)
+        tau_s = _vector("tau_s", tau_s, self.model.sin.size)
         lam_mid = st.lambda_m if st.lambda_m_prev is None else 1.5 * st.lambda_m - 0.5 * st.lambda_m_prev
         flow = self.flow_for(lam_mid, mu, lambda_f)
+        h = self.dt
         new_alpha = []
         w01 = st.lambda_m / MEAN_INFLOW_GAIN
+        L_mid = w_mid = None
         for k, (sset, alpha, tau) in enumerate(zip(self.model.sets, (st.alpha_c, st.alpha_s), (tau_c, tau_s),
                                                    strict=True)):  # fmt: skip
             if sset.size == 0:
                 new_alpha.append(alpha)
                 continue
-            L = sset.influence(flow.X)
-            v = sset.v_vector(flow)
-            lu, piv, info = lapack.dgetrf(L + self._gdv[k] * v[None, :])
-            if info != 0:
-                raise InflowConfigError(f"stage matrix of the {sset.kind} set is singular (info={info})")
+            key = (flow.X, flow.V_T, flow.V_m)
+            cached = self._cache[k]
+            if cached is not None and cached[0] == key:  # identical coefficients: the same matrices, bit for bit
+                L, dv, lu, piv = cached[1]
+            else:
+                L = sset.influence(flow.X)
+                dv = sset.D * sset.v_vector(flow)[None, :]  # D V
+                lu, piv, info = lapack.dgetrf(L + (GAMMA_SDIRK * h) * dv)
+                if info != 0:
+                    raise InflowConfigError(f"stage matrix of the {sset.kind} set is singular (info={info})")
+                self._cache[k] = (key, (L, dv, lu, piv))
             base = sset.M_NH @ alpha
             d_tau = sset.D @ tau
-            w1, _ = lapack.dgetrs(lu, piv, base + GAMMA_SDIRK * self.dt * d_tau)
-            f1 = d_tau - (sset.D * v[None, :]) @ w1  # M_NH α*(stage 1) = D(τ − V W1)
-            w2, _ = lapack.dgetrs(lu, piv, base + (1.0 - GAMMA_SDIRK) * self.dt * f1 + GAMMA_SDIRK * self.dt * d_tau)
+            w1, _ = lapack.dgetrs(lu, piv, base + (GAMMA_SDIRK * h) * d_tau)
+            f1 = d_tau - dv @ w1  # M_NH α*(stage 1) = D(τ − V W1)
+            w2, _ = lapack.dgetrs(lu, piv, base + ((1.0 - GAMMA_SDIRK) * h) * f1 + (GAMMA_SDIRK * h) * d_tau)
             new_alpha.append(sset.M_NH_inv @ (L @ w2))
             if k == 0 and sset.index_01 is not None:
                 w01 = w2[sset.index_01]
                 L_mid, w_mid = L, w2
+        row, row_x = st.consistency_row, st.consistency_x
         if self.mode == "rotor":
             new_lambda = float(MEAN_INFLOW_GAIN * w01)
-            if mu != 0.0 and self.model.cos.index_01 is not None:
-                new_lambda = self._consistent_mean_inflow(new_lambda, L_mid, w_mid, flow, mu, lambda_f)
+            if mu != 0.0 and L_mid is not None:
+                if row is None or st.steps % CONSISTENCY_REFRESH == 0:
+                    row, row_x = self._consistency_row(L_mid, flow.X), flow.X
+                new_lambda = self._consistent_mean_inflow(new_lambda, row, w_mid, flow, mu, lambda_f)
         else:
             new_lambda = st.lambda_m
-        if not (np.all(np.isfinite(new_alpha[0])) and np.all(np.isfinite(new_alpha[1])) and math.isfinite(new_lambda)):
+        if not (np.isfinite(new_alpha[0]).all() and np.isfinite(new_alpha[1]).all() and math.isfinite(new_lambda)):
             raise InflowConfigError("the step produced non-finite states; check the inputs")
         self.state = CoreState(
-            new_alpha[0], new_alpha[1], new_lambda, st.lambda_m, st.steps + 1, st.clamp_count + flow.clamped, flow
-        )
+            new_alpha[0], new_alpha[1], new_lambda, st.lambda_m, st.steps + 1, st.clamp_count + flow.clamped, flow,
+            row, row_x,
+        )  # fmt: skip
         return self.state
 
-    def _consistent_mean_inflow(self, lam0, L_mid, w_mid, flow_mid, mu, lambda_f) -> float:
+    def _consistency_row(self, L_mid: np.ndarray, x: float) -> np.ndarray:
+        """e0ᵀ L(X)⁻¹ L'(X) for the (0,1) row of the cosine set."""
+        cos = self.model.cos
+        e0 = np.zeros(cos.size)
+        e0[cos.index_01] = 1.0
+        lu, piv, info = lapack.dgetrf(L_mid)
+        if info != 0:
+            raise InflowConfigError(f"influence matrix is singular at X = {x!r}")
+        row, _ = lapack.dgetrs(lu, piv, e0, trans=1)  # e0ᵀ L⁻¹
+        return row @ cos.influence_dx(x)
+
+    def _consistent_mean_inflow(self, lam0, row, w_mid, flow_mid, mu, lambda_f) -> float:
         """λ_m at the new state with L at its own skew: λ = (2/√3)[L(X(λ))⁻¹ M_NH α]_(0,1) (THEORY 2.6, 7.2).
 
         W2 = L(X_mid)⁻¹ M_NH α is exact at X_mid; to first order in X − X_mid = O(h),
         [L(X)⁻¹ b]_0 = W2_0 − (X − X_mid) e0ᵀ L⁻¹ L'(X_mid) W2, leaving an O(h²) error (second order kept).
-        The scalar equation is solved by secant iterations.
+        The scalar equation λ = (2/√3)(W2_0 − (X(λ) − X_mid) c) is solved by two Newton steps (X is smooth in λ).
         """
-        cos = self.model.cos
-        i0 = cos.index_01
-        lu, piv, info = lapack.dgetrf(L_mid)
-        if info != 0:
-            return lam0
-        e0 = np.zeros(cos.size)
-        e0[i0] = 1.0
-        row, _ = lapack.dgetrs(lu, piv, e0, trans=1)  # e0ᵀ L⁻¹
-        c = float(row @ (cos.influence_dx(flow_mid.X) @ w_mid))
-        w0 = float(w_mid[i0])
-
-        def g(lam):
-            x = self.model.rotor_flow(lam, mu, lambda_f).X
-            return lam - MEAN_INFLOW_GAIN * (w0 - (x - flow_mid.X) * c)
-
-        a, b = lam0, lam0 * (1.0 + 1e-6) + 1e-9
-        ga, gb = g(a), g(b)
-        for _ in range(8):
-            if gb == ga:
-                break
-            a, b = b, b - gb * (b - a) / (gb - ga)
-            ga, gb = gb, g(b)
-            if abs(b - a) <= 1e-15 * max(1.0, abs(b)):
-                break
-        return b
+        c = float(row @ w_mid)
+        w0 = lam0 / MEAN_INFLOW_GAIN
+        lam = lam0
+        for _ in range(2):
+            x, dx = self.model.skew_parameter(lam, mu, lambda_f)
+            g = lam - MEAN_INFLOW_GAIN * (w0 - (x - flow_mid.X) * c)
+            lam -= g / (1.0 + MEAN_INFLOW_GAIN * c * dx)
+        return lam

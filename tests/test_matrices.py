@@ -119,3 +119,17 @@ def test_bad_truncation_and_skew():
         Truncation(4, 2.5)
     with pytest.raises(InflowConfigError, match="skew angle"):
         StateMatrices(Truncation(2), "c").L(math.radians(120))
+
+
+@pytest.mark.parametrize("kind", ["c", "s"])
+def test_state_set_influence_equals_the_closed_form_rule(kind):
+    """The per-step X-power form of StateSet equals the X-factor rule of THEORY 2.5 entry by entry."""
+    from inflow_core.model import StateSet
+
+    sset = StateSet(Truncation(8, 6), kind)
+    for chi in (0.0, 0.3, 1.0, math.pi / 2):
+        ref = influence_matrix(sset.gamma, sset.states, sset.states, chi, kind)
+        assert np.allclose(sset.influence(math.tan(chi / 2)), ref, rtol=1e-14, atol=1e-15)
+    h = 1e-6
+    num = (sset.influence(0.4 + h) - sset.influence(0.4 - h)) / (2 * h)
+    assert np.allclose(sset.influence_dx(0.4), num, atol=1e-8)  # central difference, error ~h²
