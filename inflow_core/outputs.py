@@ -143,6 +143,13 @@ class FieldMap:
         bh = np.maximum(b, 0.0) * self._h
         return bh / (1.0 + bh)
 
+    def md_weight_dchi(self, skew_rad: float) -> np.ndarray:
+        """d/dχ of ``md_weight`` (for the linearisation)."""
+        b = BLEND_GAIN * (1.0 - self._rho_b2 * math.sin(skew_rad) / self._d_b)
+        db = -BLEND_GAIN * self._rho_b2 * math.cos(skew_rad) / self._d_b
+        bh = np.maximum(b, 0.0) * self._h
+        return np.where(b > 0.0, self._h * db / (1.0 + bh) ** 2, 0.0)
+
     def velocity(self, alpha_c, alpha_s, skew_rad: float) -> np.ndarray:
         n = self.points.shape[0]
         y = self._stacked @ np.concatenate([alpha_c, alpha_s])
