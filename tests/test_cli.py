@@ -164,3 +164,14 @@ def test_finite_state_field_matches_the_library(tmp_path):
 def test_finite_state_bad_input(capsys, args, message):
     assert main(["field", *args]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_bench_quick_smoke(tmp_path, capsys):
+    """The harness runs and writes its figures; no timing is asserted (benchmarks are not tests)."""
+    import json
+
+    assert main(["bench", "--quick", "--json", "--out", str(tmp_path)]) == 0
+    figures = json.loads((tmp_path / "bench.json").read_text())
+    for key in ("numpy_step_us_median", "numpy_step_us_p99", "exact_point_us_median", "precompute_ms"):
+        assert figures[key] > 0
+    assert json.loads(capsys.readouterr().out.splitlines()[-1]) == figures
