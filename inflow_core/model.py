@@ -304,9 +304,12 @@ class FiniteStateModel:
         return self._steady_states(self.cos, tau_c, flow), self._steady_states(self.sin, tau_s, flow), lam, flow
 
     def frequency_response(self, tau_c, tau_s, omega: float, flow: FlowCoefficients):
-        """Complex NH state amplitudes for loads τ̂ e^{iωt}: α̂ = (iω M_NH + D V L⁻¹ M_NH)⁻¹ D τ̂ (THEORY 12)."""
-        if not (math.isfinite(omega) and omega >= 0):
-            raise InflowConfigError(f"omega must be finite and >= 0, got {omega!r}")
+        """Complex NH state amplitudes for loads τ̂ e^{iωt}: α̂ = (iω M_NH + D V L⁻¹ M_NH)⁻¹ D τ̂ (THEORY 12).
+
+        A negative ω is the reversed-time (anti-causal) response used by the adjoint field (THEORY 5.1).
+        """
+        if not math.isfinite(omega):
+            raise InflowConfigError(f"omega must be finite, got {omega!r}")
         out = []
         for sset, tau in zip(self.sets, (tau_c, tau_s), strict=True):
             L = sset.influence(flow.X)

@@ -1,0 +1,54 @@
+"""Below the disk by the adjoint theorem (THEORY 5.1), frequency domain and steady, against the exact solution."""
+
+import math
+
+import numpy as np
+import pytest
+
+from inflow_core.errors import InflowConfigError
+from inflow_core.exact import exact_velocity
+from inflow_core.loading import Loading
+from inflow_core.model import FiniteStateModel
+from inflow_core.spheroidal import Mode
+from inflow_core.wake import WakeMap
+
+MODEL = FiniteStateModel(12, 8)
+
+
+def wake_points(skew_rad, r_max=0.85):
+    """Points at z = 0.1 … 1.5 below the disk whose upstream stream line crosses the disk at r <= r_max."""
+    pts = []
+    for z in (0.1, 0.25, 0.5, 1.0, 1.5):
+        for x0 in np.linspace(-r_max, r_max, 18):
+            for y0 in (0.0, 0.4):
+                if x0 * x0 + y0 * y0 <= r_max**2:
+                    pts.append((x0 - z * math.tan(skew_rad), y0, z))  # the stream line is shifted downstream
+    return np.array(pts)
+
+
+@pytest.mark.parametrize("skew_deg", [0, 30, 60])
+@pytest.mark.parametrize("omega", [0.0, 1.0])
+@pytest.mark.parametrize("loading", [Loading.elliptic(), Loading({Mode(1, 2): 1.0})], ids=["elliptic", "(1,2)"])
+def test_inside_the_wake_within_eight_percent(skew_deg, omega, loading):
+    """Issue target: RMS error <= 8 % of the peak for all three components (measured: <= 4 %, u at 60°, ω = 1)."""
+    chi = math.radians(skew_deg)
+    pts = wake_points(chi)
+    fs = WakeMap(MODEL, pts, chi).velocity(*MODEL.tau_from_loading(loading), omega)
+    ex = exact_velocity(pts, loading, chi, omega).velocity
+    rms = np.sqrt(np.mean(np.abs(fs - ex) ** 2, axis=0)) / np.max(np.abs(ex))
+    assert np.all(rms <= 0.08), rms
+
+
+def test_far_wake_doubles_the_disk_inflow_in_axial_flow():
+    """χ = 0, steady elliptic loading: on the axis far below the disk λ → 2√3 (THEORY 6: Φ̃ plus the jump)."""
+    pts = np.array([[0.0, 0.0, 6.0]])
+    w = WakeMap(MODEL, pts, 0.0).velocity(*MODEL.tau_from_loading(Loading.elliptic()))[0, 2]
+    # closed form on the axis; (12, 8) truncation error at the disk centre (NH, b) and above (MD, d): 0.2 %
+    assert w == pytest.approx(math.sqrt(3) * (1 + 6.0 * math.atan(1 / 6.0)), rel=5e-3)
+
+
+def test_wake_points_must_be_below_the_disk():
+    with pytest.raises(InflowConfigError, match="below the disk"):
+        WakeMap(FiniteStateModel(4, 2), np.array([[0.0, 0.0, -0.5]]), 0.3)
+    with pytest.raises(InflowConfigError, match="0 <= χ < 90°"):
+        WakeMap(FiniteStateModel(4, 2), np.array([[0.0, 0.0, 0.5]]), math.pi / 2)
