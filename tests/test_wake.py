@@ -13,6 +13,13 @@ from inflow_core.spheroidal import Mode
 from inflow_core.wake import WakeMap
 
 MODEL = FiniteStateModel(12, 8)
+_MAPS: dict[float, WakeMap] = {}
+
+
+def _wake_map(chi, pts):
+    if chi not in _MAPS:  # the maps cost seconds to precompute; the loadings and frequencies share them
+        _MAPS[chi] = WakeMap(MODEL, pts, chi)
+    return _MAPS[chi]
 
 
 def wake_points(skew_rad, r_max=0.85):
@@ -33,7 +40,7 @@ def test_inside_the_wake_within_eight_percent(skew_deg, omega, loading):
     """Issue target: RMS error <= 8 % of the peak for all three components (measured: <= 4 %, u at 60°, ω = 1)."""
     chi = math.radians(skew_deg)
     pts = wake_points(chi)
-    fs = WakeMap(MODEL, pts, chi).velocity(*MODEL.tau_from_loading(loading), omega)
+    fs = _wake_map(chi, pts).velocity(*MODEL.tau_from_loading(loading), omega)
     ex = exact_velocity(pts, loading, chi, omega).velocity
     rms = np.sqrt(np.mean(np.abs(fs - ex) ** 2, axis=0)) / np.max(np.abs(ex))
     assert np.all(rms <= 0.08), rms
