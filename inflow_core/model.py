@@ -74,6 +74,7 @@ class FlowCoefficients:
     skew_rad: float
     X: float
     clamped: int = 0
+    reversed: bool = False  # λ_f + λ_m < 0: the flow goes up through the disk (windmill brake)
 
 
 class StateSet:
@@ -157,6 +158,8 @@ class FiniteStateModel:
         V_T = sqrt(μ² + (λ_f + λ_m)²), V_m = [μ² + (λ_f + λ_m)(λ_f + 2λ_m)]/V_T, χ = atan2(μ, λ_f + λ_m).
         Both V are floored at MIN_MASS_FLOW (counted).  χ is taken in [0, π/2]: a wake blown up through the disk
         (λ_f + λ_m < 0, windmill brake) is handled as its mirror image, and |μ| is used (μ >= 0 by convention).
+        In that mirrored case the wake lies above the disk, so the "above the disk" field of ``outputs`` is then
+        the wake side: ``FlowCoefficients.reversed`` says so.
         """
         for name, val in (("lambda_m", lambda_m), ("mu", mu), ("lambda_f", lambda_f)):
             if not math.isfinite(val):
@@ -175,7 +178,9 @@ class FiniteStateModel:
             v_m = MIN_MASS_FLOW
             clamped += 1
         chi = math.atan2(mu, abs(normal)) if (mu > 0 or normal != 0) else 0.0
-        return FlowCoefficients(V_T=v_t_eff, V_m=v_m, skew_rad=chi, X=math.tan(chi / 2.0), clamped=clamped)
+        return FlowCoefficients(
+            V_T=v_t_eff, V_m=v_m, skew_rad=chi, X=math.tan(chi / 2.0), clamped=clamped, reversed=normal < 0.0
+        )
 
     @staticmethod
     def skew_parameter(lambda_m: float, mu: float, lambda_f: float) -> tuple[float, float]:
@@ -274,32 +279,38 @@ class FiniteStateModel:
         w = tau / sset.v_vector(flow)  # steady: V W = τ
         return sset.M_NH_inv @ (sset.influence(flow.X) @ w)
 
-    def steady_rotor(self, tau_c, tau_s, mu: float, lambda_f: float, tol: float = 1e-14, max_iter: int = 200):
-        """Steady nonlinear state in rotor mode: λ_m solves λ_m = (2/√3) τ_1^0 / V_T(λ_m) (momentum theory).
+    def steady_rotor(self, tau_c, tau_s, mu: float, lambda_f: float, tol: float = 1e-15, max_iter: int = 200):
+        """Steady nonlinear state in rotor mode: λ_m V_T(λ_m) = (2/√3) τ_1^0 (= C_T/2, momentum theory).
 
-        Solved by bisection-safeguarded Newton on g(λ) = λ V_T(λ) − (2/√3) τ_1^0 (monotone where V_T is above its
-        floor).  Returns (α_c, α_s, λ_m, flow).
+        In descent the equation can have several roots.  The branch is chosen as momentum theory does, with
+        λ_h = sqrt(|C_T|/2): for λ_f >= −2λ_h (climb, hover, moderate descent and the vortex-ring region) the largest
+        root, the normal working state with flow down through the disk; for λ_f < −2λ_h (windmill brake) the
+        smallest, with the flow up through the disk.  Negative thrust mirrors both.  The roots are bracketed on a
+        fine grid and refined by bisection.  Returns (α_c, α_s, λ_m, flow).  The time-stepping core may settle on
+        another branch when started elsewhere: both are attractors of the nonlinear equations in the VRS region.
         """
         tau_c = np.asarray(tau_c, dtype=float)
         t01 = float(tau_c[self.cos.index_01]) if self.cos.index_01 is not None else 0.0
         target = MEAN_INFLOW_GAIN * t01  # = C_T/2 for τ_1^0 = (√3/4) C_T
+        sign = 1.0 if target >= 0.0 else -1.0  # negative thrust: solve the mirrored problem (λ → −λ, λ_f → −λ_f)
+        lam_h = math.sqrt(abs(target))
+        lf = sign * lambda_f
 
         def g(lam):
-            return lam * self.rotor_flow(lam, mu, lambda_f).V_T - target
+            return lam * self.rotor_flow(lam, mu, lf).V_T - abs(target)
 
-        # bracket: λ V_T(λ) is increasing in λ for λ_f + λ >= 0; search outward
-        lo, hi = -abs(lambda_f) - 1.0, abs(lambda_f) + 1.0 + math.sqrt(abs(target))
-        glo, ghi = g(lo), g(hi)
-        k = 0
-        while glo * ghi > 0 and k < 60:
-            lo, hi = lo * 2.0, hi * 2.0
-            glo, ghi = g(lo), g(hi)
-            k += 1
-        if glo * ghi > 0:
-            raise InflowConfigError(f"no steady mean inflow found for C_T-term {target!r}, mu={mu!r}")
-        # the physical root: the one closest to momentum theory's normal working state; take the largest root
-        # with λ_f + λ >= 0 when it exists, by bisection from the upper end
-        lam = _bisect(g, lo, hi, tol, max_iter)
+        if target == 0.0:
+            lam = 0.0
+        else:
+            hi = abs(lf) + 2.0 * lam_h + 1e-3
+            grid = np.linspace(0.0, hi, 4001)
+            vals = np.array([g(v) for v in grid])
+            idx = np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0)
+            if idx.size == 0:
+                raise InflowConfigError(f"no steady mean inflow found for C_T/2 = {target!r}, mu = {mu!r}")
+            roots = [_bisect(g, grid[i], grid[i + 1], tol, max_iter) for i in idx]
+            lam = max(roots) if lf >= -2.0 * lam_h else min(roots)
+        lam *= sign
         flow = self.rotor_flow(lam, mu, lambda_f)
         return self._steady_states(self.cos, tau_c, flow), self._steady_states(self.sin, tau_s, flow), lam, flow
 

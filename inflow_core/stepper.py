@@ -81,13 +81,20 @@ class FixedStepCore:
         if mode not in ("rotor", "linear"):
             raise InflowConfigError(f"mode must be 'rotor' or 'linear', got {mode!r}")
         self.model = model
-        self.dt = float(dt)
+        self._dt = float(dt)
         self.mode = mode
         self._linear_flow = model.linear_flow(skew_rad) if mode == "linear" else None
         # per set: the matrices of the last coefficients (X, V_T, V_m); reused only when they are identical, so the
-        # cache never changes a result (linear mode and a steady trim reuse them every step)
+        # cache never changes a result.  Linear mode reuses them every step; in rotor mode the rounding noise of
+        # λ_m (~1e-10 for (12, 8)) changes the key, so they are refactored every step.
         self._cache: list = [None, None]
         self.state = self.initial_state()
+
+    @property
+    def dt(self) -> float:
+        """The fixed step [Ωt in rotor mode, V∞t/R in linear mode]; fixed for the core's life (the matrix cache
+        and the midpoint extrapolation assume it): make a new core for another step."""
+        return self._dt
 
     def initial_state(self, lambda_m: float = 0.0) -> CoreState:
         return CoreState(np.zeros(self.model.cos.size), np.zeros(self.model.sin.size), lambda_m, None)

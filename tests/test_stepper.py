@@ -35,11 +35,11 @@ def test_sdirk_stability_function_is_l_stable():
 
 @pytest.mark.parametrize("omega_dt", [0.01, 0.3, 1.5, 6.0])
 def test_no_growth_for_the_fastest_modes_of_12_8(omega_dt):
-    """Linear mode, χ = 60°: the zero-input response decays monotonically in norm bound for every step size.
-
-    The discrete amplification matrix of the frozen linear system, built by stepping unit vectors, has spectral
-    radius < 1 (all modes damped, the fastest ones by the L-stability of the scheme).
-    """
+    """Linear mode, χ = 60°: the discrete amplification matrix of the frozen linear system, built by stepping unit
+    vectors, has spectral radius < 1 for every step size (all modes decay; the fastest ones are damped by the
+    L-stability of the scheme).  Its norm is not below 1 (about 200 at Ω·dt = 1.5): the NH coordinates are
+    ill-conditioned (cond(M_NH) ≈ 4e6), so a transient growth of the state norm is a property of the coordinates,
+    not of the scheme, and it appears at small steps too."""
     core = FixedStepCore(MODEL_FULL, omega_dt, mode="linear", skew_rad=math.radians(60))
     n = MODEL_FULL.cos.size
     amp = np.empty((n, n))
@@ -78,7 +78,7 @@ def test_discrete_eigenvalues_follow_the_stability_function():
         assert np.min(np.abs(got - e)) < 1e-10
 
 
-@pytest.mark.parametrize(("mu", "lambda_f"), [(0.0, 0.0), (0.0, 0.03), (0.15, 0.01), (0.3, -0.02)])
+@pytest.mark.parametrize(("mu", "lambda_f"), [(0.0, 0.0), (0.0, 0.03), (0.15, 0.01), (0.3, -0.02), (0.0, -0.3)])
 def test_discrete_steady_state_equals_the_continuous_one(mu, lambda_f):
     """A fixed point of the step is the continuous steady state (momentum λ_m, states) to 1e-12."""
     m = MODEL_SMALL
@@ -86,7 +86,7 @@ def test_discrete_steady_state_equals_the_continuous_one(mu, lambda_f):
     a_c, a_s, lam, flow = m.steady_rotor(tau_c, tau_s, mu, lambda_f)
     assert lam * flow.V_T == pytest.approx(0.007 / 2, rel=1e-12)  # momentum theory λ_m = C_T/(2 V_T)
     core = FixedStepCore(m, 0.5)
-    core.state.lambda_m = 0.03
+    core.state.lambda_m = lam * 1.3  # off the fixed point, on its side of the branch (descent has two attractors)
     st = _run(core, tau_c, tau_s, 4000, mu, lambda_f)
     assert st.lambda_m == pytest.approx(lam, rel=1e-12)
     assert np.max(np.abs(st.alpha_c - a_c)) <= 1e-12 * np.max(np.abs(a_c))
@@ -151,6 +151,37 @@ def test_vortex_ring_and_windmill_states_stay_finite_and_count_clamps():
     core = FixedStepCore(m, 1.0)  # start at rest in hover: V_T = 0 → floored, and counted
     core.step(tc, ts, 0.0, 0.0)
     assert core.state.clamp_count >= 1
+
+
+@pytest.mark.parametrize("omega_dt", [0.01, 1.5, 3.0])
+@pytest.mark.parametrize(("mu", "lambda_f"), [(0.0, 0.0), (0.35, 0.02), (1.0, -0.1), (0.0, -0.4)])
+def test_rotor_mode_full_truncation_stays_bounded(omega_dt, mu, lambda_f):
+    """(12, 8) in the nonlinear rotor mode, from hover, climb, μ = 1 and windmill brake: after a C_T and moment step
+    the state stays bounded (the NH components are O(1) at μ = 0.35: the coordinates are ill-conditioned, so the
+    bound is relative to the steady states) and, at the large steps, settles on the new steady state."""
+    m = MODEL_FULL
+    core = FixedStepCore(m, omega_dt)
+    tau0 = m.tau_from_rotor_coefficients(0.006, 1e-4, -1e-4)
+    tau = m.tau_from_rotor_coefficients(0.009, -2e-4, 3e-4)
+    core.initialize_steady(*tau0, mu, lambda_f)
+    a0 = np.max(np.abs(core.state.alpha_c))
+    a1, _, lam1, _ = m.steady_rotor(*tau, mu, lambda_f)
+    scale = max(a0, np.max(np.abs(a1)))
+    steps = int(200 / omega_dt) if omega_dt >= 1 else 600
+    peak = 0.0
+    for _ in range(steps):
+        st = core.step(*tau, mu, lambda_f)
+        peak = max(peak, np.max(np.abs(st.alpha_c)))
+    assert np.all(np.isfinite(st.alpha_c)) and math.isfinite(st.lambda_m)
+    assert peak < 10 * scale  # no growth: a blow-up would pass this by orders of magnitude
+    if omega_dt >= 1.5:  # 200 rad is many time constants K/V here: the new trim is reached
+        assert st.lambda_m == pytest.approx(lam1, rel=1e-6)
+
+
+def test_step_is_fixed_for_the_life_of_the_core():
+    core = FixedStepCore(MODEL_SMALL, 0.1)
+    with pytest.raises(AttributeError):
+        core.dt = 1.0
 
 
 def test_inputs_are_validated_by_name_and_shape():

@@ -2,7 +2,8 @@
 
 Figures go to results/bench.json; timings are medians and p99 over repeated calls in this one run.  The core step
 is measured on a manoeuvre whose inputs change every step (C_T and μ vary, so V, χ and the matrices change and no
-factorisation is reused) and, separately, in a steady trim where the coefficients repeat and the LU is reused.
+factorisation is reused) and, separately, in a steady trim (where rounding still changes λ_m in its last digits,
+so the matrices are refactored too: the two figures differ only by noise).
 """
 
 from __future__ import annotations
