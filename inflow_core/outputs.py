@@ -39,11 +39,28 @@ from .legendre import reduced_p_table, reduced_q_table
 from .model import FiniteStateModel, StateSet
 from .spheroidal import Mode, basis_values, to_spheroidal
 
-__all__ = ["BLEND_EPS", "FieldMap"]
+__all__ = ["BLEND_EPS", "FieldMap", "downstream_weight"]
 
 BLEND_EPS = 0.01  # ε of the blending distance h = max(η − ε, 0)   THEORY 4.5
 BLEND_GAIN = 2000.0  # b = gain·[…]; THEORY 4.5 (OpenCOPTER) has 20 — see the module docstring for why 2000
 BLEND_OUTBOARD = 0.615  # D_b term beyond |y| = 1                    THEORY 4.5
+
+
+def _downstream_g(skew_rad: float) -> float:
+    """g(χ) = 1.84 cos^½χ − 4.06 cos χ + 11.84 cos^{3/2}χ of the downstream blend (THEORY 5.3, OpenCOPTER)."""
+    c = max(math.cos(skew_rad), 0.0)
+    return 1.84 * math.sqrt(c) - 4.06 * c + 11.84 * c**1.5
+
+
+def downstream_weight(sigma: np.ndarray, y: np.ndarray, skew_rad: float) -> np.ndarray:
+    """f of λ_F = (1 − f) λ_BL + f λ_DS (THEORY 5.3): sin²χ/(sin²χ + σ' g(χ)), σ' = σ (|y| <= 1) or
+    σ + 1.5 sqrt(y² − 1); f = 0 upstream of the sphere exit point (σ < 0)."""
+    sin2 = math.sin(skew_rad) ** 2
+    if sin2 == 0.0:
+        return np.zeros_like(sigma)
+    reach = np.where(np.abs(y) <= 1.0, sigma, sigma + 1.5 * np.sqrt(np.maximum(y * y - 1.0, 0.0)))
+    f = sin2 / (sin2 + np.maximum(reach, 0.0) * _downstream_g(skew_rad))
+    return np.where(sigma > 0.0, f, 0.0)
 
 
 def _nh_matrix(sset: StateSet, pts_int: np.ndarray, nu: np.ndarray, eta: np.ndarray, radial: str) -> np.ndarray:
@@ -91,7 +108,8 @@ class FieldMap:
     the states (V∞ in linear mode, ΩR in rotor mode); w is the inflow λ.  Works for complex (harmonic) states.
     """
 
-    def __init__(self, model: FiniteStateModel, points_rotor, nh_radial: str = "n", in_plane: bool = True):
+    def __init__(self, model: FiniteStateModel, points_rotor, nh_radial: str = "n", in_plane: bool = True,
+                 downstream: bool = True):  # fmt: skip
         pts = np.asarray(points_rotor, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 3:
             raise InflowDimensionError(f"points must have shape (N, 3), got {pts.shape}")
@@ -125,6 +143,25 @@ class FieldMap:
             blocks += [np.hstack([uv[0] for uv in self.uv]), np.hstack([uv[1] for uv in self.uv])]
         self._stacked = np.vstack(blocks)
         self._weight_cache: tuple[float, np.ndarray] | None = None
+        # the high-skew downstream solution (THEORY 5.3): for points downstream of the unit sphere (σ > 0) the
+        # edgewise adjoint theorem, λ_DS(a) = λ(b, t − τ) + λ*(c, t − τ) − λ*(d, t), with b = (−s0, y, z) where the
+        # stream line leaves the sphere, c = (s0, −y, z), d = (−x, −y, z) (rotor frame, x upstream)
+        x, y, z = pts.T
+        if not downstream:
+            self._down = np.zeros(0, dtype=int)
+            self._down_maps = None
+            self.sigma = np.full(pts.shape[0], -1.0)
+            return
+        s0 = np.where(y * y + z * z < 1.0, np.sqrt(np.clip(1.0 - y * y - z * z, 0.0, None)), 0.0)
+        self.sigma = -x - s0
+        self._down = np.flatnonzero(self.sigma > 0.0)
+        self._down_maps = None
+        if self._down.size:
+            d = self._down
+            b = np.column_stack([-s0[d], y[d], z[d]])
+            c = np.column_stack([s0[d], -y[d], z[d]])
+            dd = np.column_stack([-x[d], -y[d], z[d]])
+            self._down_maps = [FieldMap(model, q, nh_radial, in_plane=False, downstream=False) for q in (b, c, dd)]
 
     def _in_plane_maps(self, sset: StateSet, internal: np.ndarray) -> np.ndarray:
         """(2, N, size) maps α → (u, v) in the rotor frame: u_rotor = −u_internal, v_rotor = v_internal."""
@@ -150,7 +187,29 @@ class FieldMap:
         bh = np.maximum(b, 0.0) * self._h
         return np.where(b > 0.0, self._h * db / (1.0 + bh) ** 2, 0.0)
 
-    def velocity(self, alpha_c, alpha_s, skew_rad: float) -> np.ndarray:
+    def velocity(self, alpha_c, alpha_s, skew_rad: float, adjoint=None, omega: float = 0.0) -> np.ndarray:
+        """(N, 3) velocities.  ``adjoint`` = (α*_c, α*_s), the adjoint states (loads Sτ, reversed time: for harmonic
+        loading the response at −ω), switches on the high-skew downstream solution for points with σ > 0, with the
+        convection delay σ/(V sin χ) as the phase e^{−iωσ/sin χ} (linear mode, V = 1).  The delay is UNCONFIRMED in
+        THEORY (OpenCOPTER writes σ sin χ); the exact solution prefers σ/sin χ — the path length of the skewed
+        stream line over the horizontal distance σ — at χ = 45–75°, ω = 1 (3.5 % against 3.9 % at 75°)."""
+        out = self._velocity(alpha_c, alpha_s, skew_rad)
+        if adjoint is not None and self._down_maps is not None and math.sin(skew_rad) > 0.0:
+            d = self._down
+            mb, mc, md = self._down_maps
+            lam_b = mb._velocity(alpha_c, alpha_s, skew_rad)[:, 2]
+            lam_c = mc._velocity(*adjoint, skew_rad)[:, 2]
+            lam_d = md._velocity(*adjoint, skew_rad)[:, 2]
+            delay = self.sigma[d] / math.sin(skew_rad)
+            phase = np.exp(-1j * omega * delay) if omega != 0.0 else 1.0
+            lam_ds = (lam_b + lam_c) * phase - lam_d
+            f = downstream_weight(self.sigma[d], self.points[d, 1], skew_rad)
+            if np.iscomplexobj(lam_ds) and not np.iscomplexobj(out):
+                out = out.astype(complex)
+            out[d, 2] = (1.0 - f) * out[d, 2] + f * lam_ds
+        return out
+
+    def _velocity(self, alpha_c, alpha_s, skew_rad: float) -> np.ndarray:
         n = self.points.shape[0]
         y = self._stacked @ np.concatenate([alpha_c, alpha_s])
         if self._weight_cache is None or self._weight_cache[0] != skew_rad:

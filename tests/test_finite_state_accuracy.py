@@ -48,12 +48,23 @@ def test_normal_velocity_on_the_disk_within_two_percent(rows_12_8):
 
 
 def test_normal_velocity_above_the_disk_within_three_percent(rows_12_8):
-    """Issue target: RMS <= 3 % for z from −0.1 to −1.5.  Met for χ <= 45°.  At 60° and 75° the error sits just
-    downstream of the disk edge near the disk plane (x < −1, z = −0.1), which is the high-skew downstream solution's
-    job (THEORY 5.3, the wake issue)."""
+    """Issue target: RMS <= 3 % for z from −0.1 to −1.5, with the high-skew downstream solution (THEORY 5.3).
+
+    Met for every case except elliptic loading at χ = 75°, ω = 1 and 2 (3.5 %, 3.6 %), held here to 4 %.
+    """
     for r in rows_12_8:
-        if r["skew_deg"] <= 45:
-            assert r["w_above_pct"] <= 3.0, r
+        hard = r["loading"] == "elliptic" and r["skew_deg"] == 75 and r["omega"] >= 1
+        assert r["w_above_pct"] <= (4.0 if hard else 3.0), r
+
+
+def test_downstream_solution_is_what_makes_high_skew_converge():
+    """Without the downstream solution the error above the disk at χ = 75° is 8.6 % (steady elliptic); with it
+    2.3 %: the blend of THEORY 5.3 carries the field just downstream of the disk edge."""
+    ref = exact_reference(skews=(75,), omegas=(0.0,), loadings={"elliptic": Loading.elliptic()})
+    kw = dict(reference=ref, skews=(75,), omegas=(0.0,), loadings={"elliptic": Loading.elliptic()})
+    without = accuracy_rows((12, 8), downstream=False, **kw)[0]["w_above_pct"]
+    with_ds = accuracy_rows((12, 8), downstream=True, **kw)[0]["w_above_pct"]
+    assert without > 3 * with_ds and with_ds <= 3.0
 
 
 def test_in_plane_velocity_within_five_percent_up_to_45_degrees(rows_12_8):

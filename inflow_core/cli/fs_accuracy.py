@@ -50,8 +50,12 @@ def exact_reference(skews=SKEWS_DEG, omegas=OMEGAS, loadings=LOADINGS) -> dict:
     }
 
 
-def accuracy_rows(truncation=(12, 8), reference=None, skews=SKEWS_DEG, omegas=OMEGAS, loadings=LOADINGS):
-    """One row per (loading, χ, ω): RMS % errors of w on the disk and above, and of (u, v) on and above."""
+def accuracy_rows(truncation=(12, 8), reference=None, skews=SKEWS_DEG, omegas=OMEGAS, loadings=LOADINGS,
+                  downstream=True):  # fmt: skip
+    """One row per (loading, χ, ω): RMS % errors of w on the disk and above, and of (u, v) on and above.
+
+    ``downstream``: include the high-skew downstream solution (THEORY 5.3) for points downstream of the sphere.
+    """
     reference = reference or exact_reference(skews, omegas, loadings)
     model = FiniteStateModel(*truncation)
     surf = surfaces()
@@ -63,13 +67,16 @@ def accuracy_rows(truncation=(12, 8), reference=None, skews=SKEWS_DEG, omegas=OM
             chi_rad = math.radians(chi)
             flow = model.linear_flow(chi_rad)
             for om in omegas:
+                adj_tau = (model.cos.S * tau_c, model.sin.S * tau_s)  # τ* = (−1)^{n+1} τ   THEORY 5.1
                 if om == 0.0:
                     a_c, a_s = model.steady_linear(tau_c, tau_s, chi_rad)
+                    adjoint = model.steady_linear(*adj_tau, chi_rad)
                 else:
                     a_c, a_s = model.frequency_response(tau_c, tau_s, om, flow)
+                    adjoint = model.frequency_response(*adj_tau, -om, flow)  # reversed time
                 row = {"truncation": list(truncation), "loading": name, "skew_deg": chi, "omega": om}
                 for s in surf:
-                    fs = maps[s].velocity(a_c, a_s, chi_rad)
+                    fs = maps[s].velocity(a_c, a_s, chi_rad, adjoint=adjoint if downstream else None, omega=om)
                     ex = reference[(name, chi, om, s)]
                     row[f"w_{s}_pct"] = _rms_pct(fs[:, 2], ex[:, 2])
                     row[f"uv_{s}_pct"] = _rms_pct(fs[:, :2], ex[:, :2])
