@@ -36,6 +36,7 @@ from .spheroidal import basis_gradients
 
 __all__ = [
     "EDGE_DISTANCE",
+    "exact_step_response",
     "QuadratureRule",
     "ExactResult",
     "exact_velocity",
@@ -262,11 +263,14 @@ def exact_velocity(
     return ExactResult(velocity=velocity, edge_adjusted=n_adjusted, nodes_per_point=nodes)
 
 
-def streamline_integrals(a_internal, modes, coeffs, skew_rad: float, k: float = 0.0, rule=None, progress=None):
-    """∫_0^∞ Σ_k coeffs[j, k] ∇Ψ_k(a + s ê) e^{−iks} ds for J combinations: (J, N, 3) complex, internal frame.
+def streamline_integrals(a_internal, modes, coeffs, skew_rad: float, k: float = 0.0, rule=None, progress=None,
+                         upper: float | None = None):  # fmt: skip
+    """∫_0^S Σ_k coeffs[j, k] ∇Ψ_k(a + s ê) e^{−iks} ds for J combinations: (J, N, 3) complex, internal frame.
 
-    The quadrature of ``exact_velocity`` (THEORY 6) for any basis functions, lifting or not: the MD in-plane
-    velocity maps use it with ê = ẑ (THEORY 4.6).  Returns (integrals, points moved off the edge, nodes/point).
+    S = ∞ by default; ``upper`` truncates the line at a finite length (the response to a loading switched on a
+    time S/V ago).  The quadrature of ``exact_velocity`` (THEORY 6) for any basis functions, lifting or not: the
+    MD in-plane velocity maps use it with ê = ẑ (THEORY 4.6).  Returns (integrals, points moved off the edge,
+    nodes per point).
     """
     rule = rule or QuadratureRule()
     skew_rad = min(float(skew_rad), np.pi / 2)
@@ -284,6 +288,11 @@ def streamline_integrals(a_internal, modes, coeffs, skew_rad: float, k: float = 
     # per point, S = |a| + base reach: the panels always pass the disk crossing and every close approach to the
     # edge (both within |a| + 1 of the start), and the tail starts where the line is base_reach from the hub
     reach_all = np.linalg.norm(a_all, axis=1) + base_reach
+    if upper is not None:
+        if not (np.isfinite(upper) and upper >= 0.0):
+            raise InflowConfigError(f"upper limit of the stream-line integral must be finite and >= 0, got {upper!r}")
+        reach_all = np.full(a_all.shape[0], float(upper))
+        asymptotic_tail = False
     t_gauss, w_gauss = _gauss(rule.order)
     n_pts = a_all.shape[0]
     result = np.zeros((coeffs.shape[0], n_pts, 3), dtype=complex)
@@ -296,11 +305,16 @@ def streamline_integrals(a_internal, modes, coeffs, skew_rad: float, k: float = 
         node_s, node_w, owner = [], [], []
         for i in range(a.shape[0]):
             s_reach = reach[i]
+            if s_reach == 0.0:
+                node_s.append(np.zeros(0))
+                node_w.append(np.zeros(0, dtype=complex))
+                owner.append(np.zeros(0, dtype=int))
+                continue
             edges = _panel_edges(a[i], e_hat, minima[i], s_reach, max_len)
             h = np.diff(edges)
             s = (edges[:-1, None] + h[:, None] * t_gauss).ravel()
             w = (h[:, None] * w_gauss).ravel().astype(complex)
-            if not asymptotic_tail:  # mapped tail s = S/(1 − t), t in (0, 1)
+            if upper is None and not asymptotic_tail:  # mapped tail s = S/(1 − t), t in (0, 1)
                 s_t = s_reach / (1.0 - t_gauss)
                 w_t = w_gauss * s_reach / (1.0 - t_gauss) ** 2
                 s, w = np.concatenate([s, s_t]), np.concatenate([w, w_t])
@@ -345,3 +359,17 @@ def _asymptotic_tail(modes, coeffs, a: np.ndarray, e_hat: np.ndarray, s_reach: n
     f2 = (f[:, :, 2] - 2.0 * f[:, :, 1] + f[:, :, 0]) / (h * h)
     ik = 1j * k
     return np.exp(-ik * s_reach)[None, :, None] * (f0 / ik + f1 / ik**2 + f2 / ik**3)
+
+
+def exact_step_response(points_rotor, loading: Loading, skew_rad: float, t: float, v_inf: float = 1.0) -> np.ndarray:
+    """Exact velocity (N, 3) at time t after the loading is switched on at t = 0 (from rest), linear mode.
+
+    v(a, t) = (1/V) ∫_0^∞ ∇Φ̃(a + s ê) H(t − s/V) ds = (1/V) ∫_0^{Vt} ∇Φ̃ ds: the time-domain convolution of
+    THEORY 6 for a step, the stream line truncated at the distance convected since the step.  Rotor frame.
+    """
+    pts = _check_inputs(points_rotor, skew_rad, 0.0, v_inf, loading)
+    if not (np.isfinite(t) and t >= 0.0):
+        raise InflowConfigError(f"time t must be finite and >= 0, got {t!r}")
+    coeffs = loading.vector().real[None, :]
+    integral, _, _ = streamline_integrals(rotor_to_internal(pts), loading.modes, coeffs, skew_rad, 0.0, upper=v_inf * t)
+    return internal_to_rotor(integral[0].real / v_inf)

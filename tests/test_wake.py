@@ -59,3 +59,41 @@ def test_wake_points_must_be_below_the_disk():
         WakeMap(FiniteStateModel(4, 2), np.array([[0.0, 0.0, -0.5]]), 0.3)
     with pytest.raises(InflowConfigError, match="0 <= χ < 90°"):
         WakeMap(FiniteStateModel(4, 2), np.array([[0.0, 0.0, 0.5]]), math.pi / 2)
+
+
+def test_step_response_below_the_disk_arrives_with_the_convection_delay():
+    """Linear mode, χ = 30°, elliptic loading switched on at t = 0 (from rest), dt = 0.02, (12, 8).
+
+    Against the exact time-domain convolution (the stream line truncated at the convected distance t): once the
+    stream line from a probe has convected past the disk (t >= s + 0.3, s = z/cos χ its delay) every component is
+    within 3 % of the peak, measured 2.3 %.  The delayed terms switch on at t = s: the inflow rises by more than
+    40 % of its final value within ±2 steps of the delay, after staying flat (< 5 %) over the 4 steps before.  (Before t = s the quasi-steady adjoint has no pre-arrival
+    response: the exact one grows along the stream line below the disk — reported, not asserted.)
+    """
+    from inflow_core.exact import exact_step_response
+    from inflow_core.stepper import FixedStepCore
+    from inflow_core.wake import WakeHistory
+
+    chi, dt = math.radians(30), 0.02
+    t_ = math.tan(chi)
+    pts = np.array([[-t_, 0, 1.0], [0.3 - 0.5 * t_, 0.2, 0.5], [-0.5 - 1.5 * t_, 0, 1.5]])
+    hist = WakeHistory(MODEL, pts, chi, dt)
+    core = FixedStepCore(MODEL, dt, mode="linear", skew_rad=chi)
+    tau = MODEL.tau_from_loading(Loading.elliptic())
+    series = {}
+    for k in range(1, int(4.0 / dt) + 1):
+        st = core.step(*tau)
+        series[k] = hist.push(st.alpha_c, st.alpha_s, *tau)
+    peak = 0.0
+    for k in range(25, int(4.0 / dt) + 1, 25):
+        t = k * dt
+        ex = exact_step_response(pts, Loading.elliptic(), chi, t)
+        peak = max(peak, np.max(np.abs(ex)))
+        ready = t >= hist.wake.s + 0.3
+        if np.any(ready):
+            assert np.max(np.abs(series[k][ready] - ex[ready])) <= 0.03 * 3.2  # 3.2: the steady peak of w
+    for i, s in enumerate(hist.wake.s):
+        k = int(round(s / dt))
+        final = series[int(4.0 / dt)][i, 2]
+        assert series[k + 2][i, 2] - series[k - 2][i, 2] > 0.4 * final
+        assert abs(series[k - 2][i, 2] - series[k - 6][i, 2]) < 0.05 * final
