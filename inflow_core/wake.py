@@ -70,9 +70,13 @@ class WakeMap:
             a_c, a_s = m.frequency_response(tau_c, tau_s, omega, flow)
             j_c, j_s = m.frequency_response(sc * tau_c, ss * tau_s, -omega, flow)  # adjoint: reversed time
             delay = np.exp(-1j * omega * self.s)
-        vb = self._maps[0].velocity(a_c, a_s, self.skew_rad)
-        vc = self._maps[1].velocity(j_c, j_s, self.skew_rad)
-        vd = self._maps[2].velocity(j_c, j_s, self.skew_rad)
+        # each term is the full field of THEORY 5.4 (λ_F): with the high-skew downstream solution where b, c or d
+        # lie downstream of the sphere; the adjoint of the adjoint field is the direct one (S² = I, time reversed
+        # twice), so the adjoint terms use the direct states for their own downstream part, at −ω
+        direct, adjoint = (a_c, a_s), (j_c, j_s)
+        vb = self._maps[0].velocity(*direct, self.skew_rad, adjoint=adjoint, omega=omega)
+        vc = self._maps[1].velocity(*adjoint, self.skew_rad, adjoint=direct, omega=-omega)
+        vd = self._maps[2].velocity(*adjoint, self.skew_rad, adjoint=direct, omega=-omega)
         return (vb + vc) * delay[:, None] - vd
 
 
