@@ -28,13 +28,31 @@ from .errors import InflowConfigError, InflowDimensionError
 from .model import FiniteStateModel
 from .outputs import FieldMap
 
-__all__ = ["WakeMap"]
+__all__ = ["WakeHistory", "WakeMap", "steady_rotor_field"]
+
+
+def steady_rotor_field(model: FiniteStateModel, tau_c, tau_s, flow, in_plane: bool = True):
+    """A callable points (N, 3) → velocities (N, 3) [ΩR] of a steady rotor-mode state, on, above and below the disk:
+    the finite-state field for z <= 0 and the adjoint theorem for z > 0 (each call precomputes its maps)."""
+    direct = tuple(model._steady_states(s_, t_, flow) for s_, t_ in zip(model.sets, (tau_c, tau_s), strict=True))
+
+    def field(points):
+        pts = np.asarray(points, dtype=float)
+        out = np.zeros((pts.shape[0], 3))
+        up = pts[:, 2] <= 0.0
+        if np.any(up):
+            out[up] = FieldMap(model, pts[up], in_plane=in_plane).velocity(*direct, flow.skew_rad)
+        if np.any(~up):
+            out[~up] = WakeMap(model, pts[~up], flow.skew_rad, in_plane=in_plane).steady_rotor(tau_c, tau_s, flow)
+        return out
+
+    return field
 
 
 class WakeMap:
     """Precomputed adjoint-theorem maps for fixed points below the disk (rotor frame z > 0), linear mode, skew χ."""
 
-    def __init__(self, model: FiniteStateModel, points_rotor, skew_rad: float) -> None:
+    def __init__(self, model: FiniteStateModel, points_rotor, skew_rad: float, in_plane: bool = True) -> None:
         pts = np.asarray(points_rotor, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 3:
             raise InflowDimensionError(f"points must have shape (N, 3), got {pts.shape}")
@@ -55,25 +73,40 @@ class WakeMap:
         c = b * np.array([-1.0, -1.0, 1.0])
         d = -pts
         self.b, self.c, self.d = b, c, d
-        self._maps = [FieldMap(model, q) for q in (b, c, d)]
+        self._maps = [FieldMap(model, q, in_plane=in_plane) for q in (b, c, d)]
 
     def velocity(self, tau_c, tau_s, omega: float = 0.0) -> np.ndarray:
-        """(N, 3) velocities (u, v, w) at the points [V∞], complex amplitudes for ω > 0."""
+        """(N, 3) velocities (u, v, w) at the points [V∞], linear mode; complex amplitudes for ω > 0."""
         m = self.model
         flow = m.linear_flow(self.skew_rad)
         sc, ss = m.cos.S, m.sin.S
         if omega == 0.0:
-            a_c, a_s = m.steady_linear(tau_c, tau_s, self.skew_rad)
-            j_c, j_s = m.steady_linear(sc * tau_c, ss * tau_s, self.skew_rad)
-            delay = np.ones(self.points.shape[0])
+            direct = m.steady_linear(tau_c, tau_s, self.skew_rad)
+            adjoint = m.steady_linear(sc * tau_c, ss * tau_s, self.skew_rad)
         else:
-            a_c, a_s = m.frequency_response(tau_c, tau_s, omega, flow)
-            j_c, j_s = m.frequency_response(sc * tau_c, ss * tau_s, -omega, flow)  # adjoint: reversed time
-            delay = np.exp(-1j * omega * self.s)
+            direct = m.frequency_response(tau_c, tau_s, omega, flow)
+            adjoint = m.frequency_response(sc * tau_c, ss * tau_s, -omega, flow)  # adjoint: reversed time
+        return self.from_states(direct, adjoint, omega)
+
+    def steady_rotor(self, tau_c, tau_s, flow) -> np.ndarray:
+        """(N, 3) steady velocities [ΩR] in rotor mode with mass flow V from ``flow`` (convection delays drop out).
+
+        The adjoint states solve the steady equations with loads Sτ and the same V (THEORY 5.2 with V ≠ 1).
+        """
+        m = self.model
+        if abs(flow.skew_rad - self.skew_rad) > 1e-12:
+            raise InflowConfigError(f"the map was built for χ = {self.skew_rad!r}, the flow has {flow.skew_rad!r}")
+        direct = tuple(m._steady_states(s_, t_, flow) for s_, t_ in zip(m.sets, (tau_c, tau_s), strict=True))
+        adj = (m.cos.S * np.asarray(tau_c), m.sin.S * np.asarray(tau_s))
+        adjoint = tuple(m._steady_states(s_, t_, flow) for s_, t_ in zip(m.sets, adj, strict=True))
+        return self.from_states(direct, adjoint, 0.0)
+
+    def from_states(self, direct, adjoint, omega: float = 0.0, v_conv: float = 1.0) -> np.ndarray:
+        """v(a) = v(b⁺) e^{−iωs/V} + v*(c⁺) e^{−iωs/V} − v*(d) from direct and adjoint state amplitudes."""
+        delay = np.exp(-1j * omega * self.s / v_conv) if omega != 0.0 else np.ones(self.points.shape[0])
         # each term is the full field of THEORY 5.4 (λ_F): with the high-skew downstream solution where b, c or d
         # lie downstream of the sphere; the adjoint of the adjoint field is the direct one (S² = I, time reversed
         # twice), so the adjoint terms use the direct states for their own downstream part, at −ω
-        direct, adjoint = (a_c, a_s), (j_c, j_s)
         vb = self._maps[0].velocity(*direct, self.skew_rad, adjoint=adjoint, omega=omega)
         vc = self._maps[1].velocity(*adjoint, self.skew_rad, adjoint=direct, omega=-omega)
         vd = self._maps[2].velocity(*adjoint, self.skew_rad, adjoint=direct, omega=-omega)

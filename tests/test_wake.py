@@ -67,8 +67,9 @@ def test_step_response_below_the_disk_arrives_with_the_convection_delay():
     Against the exact time-domain convolution (the stream line truncated at the convected distance t): once the
     stream line from a probe has convected past the disk (t >= s + 0.3, s = z/cos χ its delay) every component is
     within 3 % of the peak, measured 2.3 %.  The delayed terms switch on at t = s: the inflow rises by more than
-    40 % of its final value within ±2 steps of the delay, after staying flat (< 5 %) over the 4 steps before.  (Before t = s the quasi-steady adjoint has no pre-arrival
-    response: the exact one grows along the stream line below the disk — reported, not asserted.)
+    40 % of its final value within ±2 steps of the delay, after staying flat (< 5 %) over the 4 steps before.
+    (Before t = s the quasi-steady adjoint has no pre-arrival response: the exact one grows along the stream line
+    below the disk — reported, not asserted.)
     """
     from inflow_core.exact import exact_step_response
     from inflow_core.stepper import FixedStepCore
