@@ -137,9 +137,61 @@ def run(args) -> int:
     (args.out / "finite_state_accuracy.json").write_text(json.dumps({"rows": all_rows, "summary": summary}, indent=1))
     detail = markdown([r for r in all_rows if tuple(r["truncation"]) == (12, 8)])
     conv = convergence_markdown(summary)
-    (args.out / "finite_state_accuracy.md").write_text(conv + "\n\n" + detail + "\n")
+    wake = wake_markdown(wake_rows())
+    (args.out / "finite_state_accuracy.md").write_text(conv + "\n\n" + detail + "\n\n" + wake + "\n")
     print(conv)
     print()
     print(detail)
+    print()
+    print(wake)
     print(f"wrote {args.out / 'finite_state_accuracy.json'} and .md", file=sys.stderr)
     return 0
+
+
+WAKE_REGIONS = {"inside (r_b <= 0.85)": (0.0, 0.85), "edge sheet (0.85-1.15)": (0.85, 1.15),
+                "outside (1.15-2)": (1.15, 2.0)}  # fmt: skip
+
+
+def wake_points(skew_rad: float, r_lo: float, r_hi: float) -> np.ndarray:
+    """Points at z = 0.1 … 1.5 below the disk whose upstream stream line crosses the disk plane at r_lo < r <= r_hi
+    (on y = 0 and y = 0.4)."""
+    pts = []
+    for z in (0.1, 0.25, 0.5, 1.0, 1.5):
+        for x0 in np.linspace(-r_hi, r_hi, 24):
+            for y0 in (0.0, 0.4):
+                r = math.hypot(x0, y0)
+                if r_lo < r <= r_hi or (r_lo == 0.0 and r == 0.0):
+                    pts.append((x0 - z * math.tan(skew_rad), y0, z))
+    return np.array(pts)
+
+
+def wake_rows(truncation=(12, 8), skews=(0, 30, 60), omegas=(0.0, 1.0), loadings=LOADINGS):
+    """RMS % error (all three components, of the peak |exact| in the region) below the disk, per region."""
+    from ..wake import WakeMap
+
+    model = FiniteStateModel(*truncation)
+    rows = []
+    for chi in skews:
+        chi_rad = math.radians(chi)
+        for region, (lo, hi) in WAKE_REGIONS.items():
+            pts = wake_points(chi_rad, lo, hi)
+            wmap = WakeMap(model, pts, chi_rad)
+            for name, load in loadings.items():
+                tau = model.tau_from_loading(load)
+                for om in omegas:
+                    fs = wmap.velocity(*tau, om)
+                    ex = exact_velocity(pts, load, chi_rad, om).velocity
+                    rows.append({"skew_deg": chi, "region": region, "loading": name, "omega": om,
+                                 "rms_pct": _rms_pct(fs, ex)})  # fmt: skip
+    return rows
+
+
+def wake_markdown(rows) -> str:
+    regions = list(WAKE_REGIONS)
+    lines = ["| χ [°] | loading | ω | " + " | ".join(regions) + " |", "|---|---|---|" + "---|" * len(regions)]
+    keys = sorted({(r["skew_deg"], r["loading"], r["omega"]) for r in rows})
+    for chi, name, om in keys:
+        vals = [next(r["rms_pct"] for r in rows if (r["skew_deg"], r["loading"], r["omega"], r["region"]) ==
+                     (chi, name, om, reg)) for reg in regions]  # fmt: skip
+        lines.append(f"| {chi} | {name} | {om:g} | " + " | ".join(f"{v:.2f}" for v in vals) + " |")
+    return "\n".join(lines)
