@@ -28,7 +28,7 @@ from .errors import InflowConfigError, InflowDimensionError
 from .model import FiniteStateModel
 from .outputs import FieldMap
 
-__all__ = ["WakeHistory", "WakeMap", "steady_rotor_field"]
+__all__ = ["RotorWake", "WakeHistory", "WakeMap", "steady_rotor_field"]
 
 
 def steady_rotor_field(model: FiniteStateModel, tau_c, tau_s, flow, in_plane: bool = True):
@@ -88,7 +88,7 @@ class WakeMap:
             adjoint = m.frequency_response(sc * tau_c, ss * tau_s, -omega, flow)  # adjoint: reversed time
         return self.from_states(direct, adjoint, omega)
 
-    def steady_rotor(self, tau_c, tau_s, flow) -> np.ndarray:
+    def steady_rotor(self, tau_c, tau_s, flow, downstream: bool = True) -> np.ndarray:
         """(N, 3) steady velocities [ΩR] in rotor mode with mass flow V from ``flow`` (convection delays drop out).
 
         The adjoint states solve the steady equations with loads Sτ and the same V (THEORY 5.2 with V ≠ 1).
@@ -99,17 +99,18 @@ class WakeMap:
         direct = tuple(m._steady_states(s_, t_, flow) for s_, t_ in zip(m.sets, (tau_c, tau_s), strict=True))
         adj = (m.cos.S * np.asarray(tau_c), m.sin.S * np.asarray(tau_s))
         adjoint = tuple(m._steady_states(s_, t_, flow) for s_, t_ in zip(m.sets, adj, strict=True))
-        return self.from_states(direct, adjoint, 0.0)
+        return self.from_states(direct, adjoint, 0.0, downstream=downstream)
 
-    def from_states(self, direct, adjoint, omega: float = 0.0, v_conv: float = 1.0) -> np.ndarray:
+    def from_states(self, direct, adjoint, omega: float = 0.0, v_conv: float = 1.0, downstream: bool = True):
         """v(a) = v(b⁺) e^{−iωs/V} + v*(c⁺) e^{−iωs/V} − v*(d) from direct and adjoint state amplitudes."""
         delay = np.exp(-1j * omega * self.s / v_conv) if omega != 0.0 else np.ones(self.points.shape[0])
         # each term is the full field of THEORY 5.4 (λ_F): with the high-skew downstream solution where b, c or d
         # lie downstream of the sphere; the adjoint of the adjoint field is the direct one (S² = I, time reversed
         # twice), so the adjoint terms use the direct states for their own downstream part, at −ω
-        vb = self._maps[0].velocity(*direct, self.skew_rad, adjoint=adjoint, omega=omega)
-        vc = self._maps[1].velocity(*adjoint, self.skew_rad, adjoint=direct, omega=-omega)
-        vd = self._maps[2].velocity(*adjoint, self.skew_rad, adjoint=direct, omega=-omega)
+        adj, dirc = (adjoint, direct) if downstream else (None, None)
+        vb = self._maps[0].velocity(*direct, self.skew_rad, adjoint=adj, omega=omega)
+        vc = self._maps[1].velocity(*adjoint, self.skew_rad, adjoint=dirc, omega=-omega)
+        vd = self._maps[2].velocity(*adjoint, self.skew_rad, adjoint=dirc, omega=-omega)
         return (vb + vc) * delay[:, None] - vd
 
 
@@ -191,3 +192,99 @@ def _block_diag(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     out[: a.shape[0], : a.shape[1]] = a
     out[a.shape[0] :, a.shape[1] :] = b
     return out
+
+
+class RotorWake:
+    """Time-domain wake velocities at fixed probes below the disk in rotor mode, with a skew that varies in time.
+
+    The adjoint theorem of ``WakeHistory`` with three changes for flight:
+    * the geometry (points b, c, d) depends on χ: the maps are tabulated on a grid of skew angles (default every 5°
+      from 0° to 85°) and interpolated linearly in χ;
+    * the convection delay is s/V with s = z/cos χ and V = V_T, the total flow through the disk [ΩR]; V is floored
+      at ``v_conv_min`` (counted in ``clamp_count``), which also sizes the history buffer (the slowest convection);
+    * the quasi-steady adjoint uses the mass flow: Λ = M_NH⁻¹ L(χ) V⁻¹ S τ (THEORY 5.2).
+    χ above the grid's last node is held there (counted).  Time in Ωt, velocities over ΩR.  The high-skew
+    downstream solution is not part of the time-domain maps.
+    """
+
+    def __init__(self, model: FiniteStateModel, probes_rotor, dt: float, skew_grid_deg=None,
+                 v_conv_min: float = 0.01) -> None:  # fmt: skip
+        if not (math.isfinite(dt) and dt > 0):
+            raise InflowConfigError(f"dt must be finite and > 0, got {dt!r}")
+        if not (math.isfinite(v_conv_min) and v_conv_min > 0):
+            raise InflowConfigError(f"v_conv_min must be finite and > 0, got {v_conv_min!r}")
+        grid = np.arange(0.0, 86.0, 5.0) if skew_grid_deg is None else np.asarray(skew_grid_deg, dtype=float)
+        if grid.ndim != 1 or grid.size < 1 or np.any(np.diff(grid) <= 0) or grid[0] != 0.0 or grid[-1] >= 90.0:
+            raise InflowConfigError("skew grid must increase from 0 to below 90 degrees")
+        self.model = model
+        self.dt = float(dt)
+        self.v_conv_min = float(v_conv_min)
+        self.grid_rad = np.radians(grid)
+        pts = np.asarray(probes_rotor, dtype=float)
+        self.points = pts
+        tables = []
+        for chi in self.grid_rad:
+            wm = WakeMap(model, pts, float(chi))
+            tables.append([WakeHistory._rows(m_, float(chi)) for m_ in wm._maps])
+        self.rows = np.array(tables)  # (grid, 3 terms, N, 3, n_states)
+        s_max = float(np.max(pts[:, 2]) / math.cos(self.grid_rad[-1]))
+        self.size = int(math.ceil(s_max / (self.v_conv_min * self.dt))) + 2
+        n_states = model.cos.size + model.sin.size
+        self.states = np.zeros((self.size, n_states))
+        self.loads = np.zeros((self.size, n_states))
+        self.count = 0
+        self.clamp_count = 0
+
+    def memory_bytes(self) -> int:
+        return int(self.states.nbytes + self.loads.nbytes + self.rows.nbytes)
+
+    def reset(self, alpha_c, alpha_s, tau_c, tau_s) -> None:
+        """A state and loads that held for all past time (a trimmed start)."""
+        self.states[:] = np.concatenate([alpha_c, alpha_s])
+        self.loads[:] = np.concatenate([tau_c, tau_s])
+        self.count = self.size
+
+    def _adjoint(self, loads: np.ndarray, flow) -> np.ndarray:
+        """Q τ = M_NH⁻¹ L(χ) V⁻¹ S τ per set, for loads (..., n_states)."""
+        m = self.model
+        nc = m.cos.size
+        out = np.empty_like(loads)
+        for sset, sl in ((m.cos, slice(0, nc)), (m.sin, slice(nc, None))):
+            scaled = loads[..., sl] * (sset.S / sset.v_vector(flow))
+            out[..., sl] = (scaled @ sset.influence(flow.X).T) @ sset.M_NH_inv.T
+        return out
+
+    def push(self, alpha_c, alpha_s, tau_c, tau_s, flow) -> np.ndarray:
+        """Store the new time level (states, loads, and the step's flow coefficients); return (N, 3) [ΩR]."""
+        x = np.concatenate([alpha_c, alpha_s])
+        y = np.concatenate([tau_c, tau_s])
+        slot = self.count % self.size
+        self.states[slot], self.loads[slot] = x, y
+        if self.count == 0:  # nothing before: the first level held before
+            self.states[:], self.loads[:] = x, y
+        self.count += 1
+        chi = flow.skew_rad
+        if chi > self.grid_rad[-1]:
+            chi = self.grid_rad[-1]
+            self.clamp_count += 1
+        j = min(int(np.searchsorted(self.grid_rad, chi, side="right")) - 1, self.grid_rad.size - 2)
+        if self.grid_rad.size == 1:
+            rows = self.rows[0]
+        else:
+            j = max(j, 0)
+            f = (chi - self.grid_rad[j]) / (self.grid_rad[j + 1] - self.grid_rad[j])
+            rows = (1.0 - f) * self.rows[j] + f * self.rows[j + 1]
+        v = flow.V_T
+        if v < self.v_conv_min:
+            v = self.v_conv_min
+            self.clamp_count += 1
+        delay_steps = self.points[:, 2] / (math.cos(chi) * v * self.dt)
+        now = self.count - 1
+        lo = np.floor(delay_steps).astype(int)
+        frac = delay_steps - lo
+        i0 = (now - lo) % self.size
+        i1 = (now - lo - 1) % self.size
+        xd = (1.0 - frac)[:, None] * self.states[i0] + frac[:, None] * self.states[i1]
+        yd = (1.0 - frac)[:, None] * self.loads[i0] + frac[:, None] * self.loads[i1]
+        return (np.einsum("ics,is->ic", rows[0], xd) + np.einsum("ics,is->ic", rows[1], self._adjoint(yd, flow))
+                - rows[2] @ self._adjoint(y, flow))  # fmt: skip

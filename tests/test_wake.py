@@ -98,3 +98,68 @@ def test_step_response_below_the_disk_arrives_with_the_convection_delay():
         final = series[int(4.0 / dt)][i, 2]
         assert series[k + 2][i, 2] - series[k - 2][i, 2] > 0.4 * final
         assert abs(series[k - 2][i, 2] - series[k - 6][i, 2]) < 0.05 * final
+
+
+ROTOR_PROBES = np.array([[-0.3, 0.2, 0.3], [0.2, -0.4, 0.6], [0.1, 0.3, 1.0]])  # under the disk, inside the wake
+
+
+def _trimmed(rw_grid, mu, lf, dt=0.2):
+    from inflow_core.stepper import FixedStepCore
+    from inflow_core.wake import RotorWake
+
+    core = FixedStepCore(MODEL, dt)
+    tau = MODEL.tau_from_rotor_coefficients(0.008, 1e-4, -2e-4)
+    st = core.initialize_steady(*tau, mu, lf)
+    grid = rw_grid(math.degrees(st.flow.skew_rad))
+    rw = RotorWake(MODEL, ROTOR_PROBES, dt, skew_grid_deg=grid)
+    rw.reset(st.alpha_c, st.alpha_s, *tau)
+    for _ in range(3):
+        st = core.step(*tau, mu, lf)
+        v = rw.push(st.alpha_c, st.alpha_s, *tau, st.flow)
+    ref = WakeMap(MODEL, ROTOR_PROBES, st.flow.skew_rad).steady_rotor(*tau, st.flow, downstream=False)
+    return v, ref, rw
+
+
+@pytest.mark.parametrize(("mu", "lf"), [(0.0, 0.0), (0.0, 0.03), (0.05, 0.01)])
+def test_rotor_wake_in_a_trim_equals_the_steady_adjoint_field(mu, lf):
+    """With the trim's skew on the table grid, the time-domain wake of a trimmed rotor equals the steady adjoint
+    field with the same mass flow, without the downstream solution, which the time-domain maps leave out (rounding:
+    1e-10 of the peak for the ill-conditioned (12, 8) states)."""
+    v, ref, _ = _trimmed(lambda chi: [0.0, chi, 85.0] if chi > 0 else [0.0, 85.0], mu, lf)
+    assert np.max(np.abs(v - ref)) <= 1e-10 * np.max(np.abs(ref))
+
+
+def test_rotor_wake_interpolates_in_skew():
+    """Between 5° table nodes (χ ≈ 39° here) the linear interpolation in χ costs < 1 % of the peak for probes whose
+    stream line crosses the disk well inside the edge (0.02 % and 0.2 % measured).  The third probe's line crosses
+    at r_b ≈ 0.97, next to the edge where the field is singular: 3 % there, and it does not fall much with a finer
+    grid (1.6 % at 1°) — reported, not asserted."""
+    v, ref, _ = _trimmed(lambda chi: None, 0.05, 0.01)
+    assert np.max(np.abs(v - ref)[:2]) <= 0.01 * np.max(np.abs(ref))
+
+
+def test_rotor_wake_delay_is_the_convection_time_and_clamps_are_counted():
+    """Hover, C_T step: the deepest probe's inflow jumps when t reaches s/V_T (s = z, V_T = λ_m)."""
+    from inflow_core.stepper import FixedStepCore
+    from inflow_core.wake import RotorWake
+
+    dt = 0.1
+    core = FixedStepCore(MODEL, dt)
+    tau0 = MODEL.tau_from_rotor_coefficients(0.004)
+    tau1 = MODEL.tau_from_rotor_coefficients(0.008)
+    st = core.initialize_steady(*tau0)
+    rw = RotorWake(MODEL, ROTOR_PROBES[2:], dt, skew_grid_deg=[0.0, 45.0])
+    rw.reset(st.alpha_c, st.alpha_s, *tau0)
+    ws = []
+    for _ in range(400):
+        st = core.step(*tau1)
+        ws.append(rw.push(st.alpha_c, st.alpha_s, *tau1, st.flow)[0, 2])
+    lam = math.sqrt(0.004)  # the delay uses the current V_T; after the step λ_m ≈ 0.05–0.063
+    jumps = np.abs(np.diff(ws))
+    k_jump = int(np.argmax(jumps[5:])) + 5  # skip the first steps (the −v*(d, t) and on-disk terms react at once)
+    t_jump = (k_jump + 1) * dt
+    assert 1.0 / lam * 0.95 < t_jump < 1.0 / (0.8 * lam)  # between s/λ_final and s/(0.8 λ_final)
+    flow = MODEL.rotor_flow(0.0005, 0.0, 0.0)  # V_T floored at 1e-3, below v_conv_min = 0.01
+    before = rw.clamp_count
+    rw.push(st.alpha_c, st.alpha_s, *tau1, flow)
+    assert rw.clamp_count == before + 1
