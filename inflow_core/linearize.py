@@ -139,19 +139,14 @@ def linearize(model: FiniteStateModel, ct: float, cmx: float, cmy: float, mu: fl
         rows_d.append(np.zeros(5))
     if field_map is not None:
         n_p = field_map.points.shape[0]
-        stacked = field_map._stacked  # [NH; MD; u; v] × [cos, sin]
-        wmd = field_map.md_weight(flow.skew_rad)
-        nh, md = stacked[:n_p], stacked[n_p : 2 * n_p]
+        rows = field_map.linear_rows(flow.skew_rad)  # (N, 3, n_x) at the trim skew
+        u_rows, v_rows = rows[:, 0], rows[:, 1]
+        nh, md = field_map.normal_maps()
         x_state = np.concatenate([a_c, a_s])
-        dw_dchi = field_map.md_weight_dchi(flow.skew_rad) * ((md - nh) @ x_state)
+        dw_dchi = field_map.md_weight_dchi(flow.skew_rad) * ((md - nh) @ x_state)  # the blend moves with χ(λ_m)
         dchi_dx = 2.0 / (1.0 + flow.X**2)  # χ = 2 atan X
-        w_rows = (1.0 - wmd)[:, None] * nh + wmd[:, None] * md
-        w_rows = w_rows + np.outer(dw_dchi * dchi_dx * x_lam, rows_c[0])
+        w_rows = rows[:, 2] + np.outer(dw_dchi * dchi_dx * x_lam, rows_c[0])
         w_d = np.outer(dw_dchi * dchi_dx, [0.0, 0.0, 0.0, x_lam * dlam_dmu + x_mu, x_lam * dlam_df + x_f])
-        if field_map.in_plane:
-            u_rows, v_rows = stacked[2 * n_p : 3 * n_p], stacked[3 * n_p :]
-        else:
-            u_rows = v_rows = np.zeros((n_p, n_x))
         for i in range(n_p):
             rows_c += [u_rows[i], v_rows[i], w_rows[i]]
             rows_d += [np.zeros(5), np.zeros(5), w_d[i]]

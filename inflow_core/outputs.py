@@ -180,6 +180,17 @@ class FieldMap:
         bh = np.maximum(b, 0.0) * self._h
         return bh / (1.0 + bh)
 
+    def linear_rows(self, skew_rad: float) -> np.ndarray:
+        """(N, 3, n_states): the linear map from the states [α_c; α_s] to (u, v, w) at fixed χ (the blend of THEORY
+        4.5 included, the downstream solution not: it needs the adjoint states)."""
+        n = self.points.shape[0]
+        st = self._stacked
+        w = self.md_weight(skew_rad)
+        lam = (1.0 - w)[:, None] * st[:n] + w[:, None] * st[n : 2 * n]
+        u = st[2 * n : 3 * n] if self.in_plane else np.zeros_like(lam)
+        v = st[3 * n :] if self.in_plane else np.zeros_like(lam)
+        return np.stack([u, v, lam], axis=1)
+
     def md_weight_dchi(self, skew_rad: float) -> np.ndarray:
         """d/dχ of ``md_weight`` (for the linearisation)."""
         b = BLEND_GAIN * (1.0 - self._rho_b2 * math.sin(skew_rad) / self._d_b)
@@ -221,6 +232,11 @@ class FieldMap:
             out[:, 0] = y[2 * n : 3 * n]
             out[:, 1] = y[3 * n :]
         return out
+
+    def normal_maps(self) -> tuple[np.ndarray, np.ndarray]:
+        """(NH, MD) maps of the normal velocity, each (N, n_states) on [α_c; α_s]."""
+        n = self.points.shape[0]
+        return self._stacked[:n], self._stacked[n : 2 * n]
 
     def normal_md(self, alpha_c, alpha_s) -> np.ndarray:
         return sum(m @ np.asarray(a) for m, a in zip(self.md, (alpha_c, alpha_s), strict=True))

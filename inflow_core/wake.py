@@ -73,7 +73,7 @@ class WakeMap:
         c = b * np.array([-1.0, -1.0, 1.0])
         d = -pts
         self.b, self.c, self.d = b, c, d
-        self._maps = [FieldMap(model, q, in_plane=in_plane) for q in (b, c, d)]
+        self.maps = [FieldMap(model, q, in_plane=in_plane) for q in (b, c, d)]  # the fields at b, c and d
 
     def velocity(self, tau_c, tau_s, omega: float = 0.0) -> np.ndarray:
         """(N, 3) velocities (u, v, w) at the points [V∞], linear mode; complex amplitudes for ω > 0."""
@@ -108,9 +108,9 @@ class WakeMap:
         # lie downstream of the sphere; the adjoint of the adjoint field is the direct one (S² = I, time reversed
         # twice), so the adjoint terms use the direct states for their own downstream part, at −ω
         adj, dirc = (adjoint, direct) if downstream else (None, None)
-        vb = self._maps[0].velocity(*direct, self.skew_rad, adjoint=adj, omega=omega)
-        vc = self._maps[1].velocity(*adjoint, self.skew_rad, adjoint=dirc, omega=-omega)
-        vd = self._maps[2].velocity(*adjoint, self.skew_rad, adjoint=dirc, omega=-omega)
+        vb = self.maps[0].velocity(*direct, self.skew_rad, adjoint=adj, omega=omega)
+        vc = self.maps[1].velocity(*adjoint, self.skew_rad, adjoint=dirc, omega=-omega)
+        vd = self.maps[2].velocity(*adjoint, self.skew_rad, adjoint=dirc, omega=-omega)
         return (vb + vc) * delay[:, None] - vd
 
 
@@ -142,7 +142,7 @@ class WakeHistory:
             L = sset.influence(flow.X)
             q.append(sset.M_NH_inv @ (L * sset.S[None, :]))  # M_NH⁻¹ L V⁻¹ S with V = 1
         q_full = _block_diag(*q)
-        rows = [self._rows(m_, flow.skew_rad) for m_ in self.wake._maps]  # each (N, 3, n_states)
+        rows = [m_.linear_rows(flow.skew_rad) for m_ in self.wake.maps]  # each (N, 3, n_states)
         self.g_b = rows[0]
         self.g_c = rows[1] @ q_full
         self.g_d = rows[2] @ q_full
@@ -152,17 +152,6 @@ class WakeHistory:
         self.states = np.zeros((self.size, n_states))
         self.loads = np.zeros((self.size, n_states))
         self.count = 0
-
-    @staticmethod
-    def _rows(fmap, skew_rad) -> np.ndarray:
-        """(N, 3, n_states): the linear map α → (u, v, w) of a FieldMap at fixed χ (blend included)."""
-        n = fmap.points.shape[0]
-        st = fmap._stacked
-        w = fmap.md_weight(skew_rad)
-        lam = (1.0 - w)[:, None] * st[:n] + w[:, None] * st[n : 2 * n]
-        u = st[2 * n : 3 * n] if fmap.in_plane else np.zeros_like(lam)
-        v = st[3 * n :] if fmap.in_plane else np.zeros_like(lam)
-        return np.stack([u, v, lam], axis=1)
 
     def push(self, alpha_c, alpha_s, tau_c, tau_s) -> np.ndarray:
         """Store the state and loads of the new time level; return the velocities (N, 3) [V∞] there."""
@@ -225,7 +214,7 @@ class RotorWake:
         tables = []
         for chi in self.grid_rad:
             wm = WakeMap(model, pts, float(chi))
-            tables.append([WakeHistory._rows(m_, float(chi)) for m_ in wm._maps])
+            tables.append([m_.linear_rows(float(chi)) for m_ in wm.maps])
         self.rows = np.array(tables)  # (grid, 3 terms, N, 3, n_states)
         s_max = float(np.max(pts[:, 2]) / math.cos(self.grid_rad[-1]))
         self.size = int(math.ceil(s_max / (self.v_conv_min * self.dt))) + 2

@@ -40,26 +40,22 @@ def test_state_space_matches_central_differences():
     f0, y0 = _nonlinear(x0, u0, fmap)
     assert np.max(np.abs(f0)) < 1e-12  # the trim point is a steady state
     # central differences, step 1e-6 of the variable's scale: truncation ~h² ≈ 1e-12, rounding ~ε/h ≈ 1e-10
-    num_a = np.zeros_like(ss.A)
-    num_c = np.zeros_like(ss.C)
-    for j in range(x0.size):
-        h = 1e-6 * max(1e-2, abs(x0[j]))
-        xp, xm = x0.copy(), x0.copy()
-        xp[j] += h
-        xm[j] -= h
-        (fp, yp), (fm, ym) = _nonlinear(xp, u0, fmap), _nonlinear(xm, u0, fmap)
-        num_a[:, j] = (fp - fm) / (2 * h)
-        num_c[:, j] = (yp - ym) / (2 * h)
-    num_b = np.zeros_like(ss.B)
-    num_d = np.zeros_like(ss.D)
-    for j in range(5):
-        h = 1e-6 * max(1e-2, abs(u0[j]))
-        up, um = u0.copy(), u0.copy()
-        up[j] += h
-        um[j] -= h
-        (fp, yp), (fm, ym) = _nonlinear(x0, up, fmap), _nonlinear(x0, um, fmap)
-        num_b[:, j] = (fp - fm) / (2 * h)
-        num_d[:, j] = (yp - ym) / (2 * h)
+    def central(base, perturb_x):
+        num_f = np.zeros((x0.size, base.size))
+        num_y = np.zeros((y0.size, base.size))
+        for j in range(base.size):
+            h = 1e-6 * max(1e-2, abs(base[j]))
+            p, m = base.copy(), base.copy()
+            p[j] += h
+            m[j] -= h
+            (fp, yp), (fm, ym) = (_nonlinear(p, u0, fmap), _nonlinear(m, u0, fmap)) if perturb_x else (
+                _nonlinear(x0, p, fmap), _nonlinear(x0, m, fmap))  # fmt: skip
+            num_f[:, j] = (fp - fm) / (2 * h)
+            num_y[:, j] = (yp - ym) / (2 * h)
+        return num_f, num_y
+
+    num_a, num_c = central(x0, True)
+    num_b, num_d = central(u0, False)
     for name, ana, num in (("A", ss.A, num_a), ("B", ss.B, num_b), ("C", ss.C, num_c), ("D", ss.D, num_d)):
         # FD accuracy: 1e-6 of the matrix scale, and an absolute floor of 1e-8 for the noise of the nonlinear
         # λ_m solve (converged to 1e-15 relative, divided by steps of ~1e-7)
