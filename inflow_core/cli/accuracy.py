@@ -18,6 +18,7 @@ import numpy as np
 from ..exact import QuadratureRule, exact_velocity
 from ..loading import Loading
 from ..spheroidal import Mode
+from .tables import markdown_table
 
 ORDERS = (4, 6, 8, 12, 16, 24)
 
@@ -61,16 +62,9 @@ def accuracy_table(orders=ORDERS, omegas=(0.0, 1.0), skew_deg: float = 45.0) -> 
 
 
 def markdown(rows: list[dict]) -> str:
-    lines = [
-        "| ω | nodes per panel | max error / peak | nodes per point | cost per point [ms] |",
-        "|---|---|---|---|---|",
-    ]
-    for r in rows:
-        lines.append(
-            f"| {r['omega']:g} | {r['order']} | {r['max_rel_error']:.1e} | {r['nodes_per_point']:.0f} "
-            f"| {r['ms_per_point']:.2f} |"
-        )
-    return "\n".join(lines)
+    header = ["ω", "nodes per panel", "max error / peak", "nodes per point", "cost per point [ms]"]
+    return markdown_table(header, [[f"{r['omega']:g}", f"{r['order']}", f"{r['max_rel_error']:.1e}",
+                                    f"{r['nodes_per_point']:.0f}", f"{r['ms_per_point']:.2f}"] for r in rows])
 
 
 def register(sub) -> None:

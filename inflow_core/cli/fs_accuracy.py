@@ -19,6 +19,7 @@ from ..loading import Loading
 from ..model import FiniteStateModel
 from ..outputs import FieldMap
 from ..spheroidal import Mode
+from .tables import markdown_table
 
 SKEWS_DEG = (0, 15, 30, 45, 60, 75)
 OMEGAS = (0.0, 0.5, 1.0, 2.0)
@@ -85,29 +86,17 @@ def accuracy_rows(truncation=(12, 8), reference=None, skews=SKEWS_DEG, omegas=OM
 
 
 def markdown(rows) -> str:
-    lines = [
-        "| loading | χ [°] | ω | w on disk | w above | (u,v) on disk | (u,v) above |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for r in rows:
-        lines.append(
-            f"| {r['loading']} | {r['skew_deg']} | {r['omega']:g} | {r['w_disk_pct']:.2f} | {r['w_above_pct']:.2f} "
-            f"| {r['uv_disk_pct']:.2f} | {r['uv_above_pct']:.2f} |"
-        )
-    return "\n".join(lines)
+    header = ["loading", "χ [°]", "ω", "w on disk", "w above", "(u,v) on disk", "(u,v) above"]
+    keys = ("w_disk_pct", "w_above_pct", "uv_disk_pct", "uv_above_pct")
+    return markdown_table(header, [[r["loading"], f"{r['skew_deg']}", f"{r['omega']:g}", *(f"{r[k]:.2f}" for k in keys)]
+                                   for r in rows])  # fmt: skip
 
 
 def convergence_markdown(summary) -> str:
-    lines = [
-        "| (M_o, M_e) | states cos+sin | max w on disk | max w above | max (u,v) above, χ <= 60° |",
-        "|---|---|---|---|---|",
-    ]
-    for s in summary:
-        lines.append(
-            f"| ({s['odd']}, {s['even']}) | {s['states']} | {s['w_disk_max_pct']:.2f} | {s['w_above_max_pct']:.2f} "
-            f"| {s['uv_above_max_pct_chi_le_60']:.2f} |"
-        )
-    return "\n".join(lines)
+    header = ["(M_o, M_e)", "states cos+sin", "max w on disk", "max w above", "max (u,v) above, χ <= 60°"]
+    return markdown_table(header, [[f"({s['odd']}, {s['even']})", f"{s['states']}", f"{s['w_disk_max_pct']:.2f}",
+                                    f"{s['w_above_max_pct']:.2f}", f"{s['uv_above_max_pct_chi_le_60']:.2f}"]
+                                   for s in summary])  # fmt: skip
 
 
 def register(sub) -> None:
@@ -188,10 +177,8 @@ def wake_rows(truncation=(12, 8), skews=(0, 30, 60), omegas=(0.0, 1.0), loadings
 
 def wake_markdown(rows) -> str:
     regions = list(WAKE_REGIONS)
-    lines = ["| χ [°] | loading | ω | " + " | ".join(regions) + " |", "|---|---|---|" + "---|" * len(regions)]
-    keys = sorted({(r["skew_deg"], r["loading"], r["omega"]) for r in rows})
-    for chi, name, om in keys:
-        vals = [next(r["rms_pct"] for r in rows if (r["skew_deg"], r["loading"], r["omega"], r["region"]) ==
-                     (chi, name, om, reg)) for reg in regions]  # fmt: skip
-        lines.append(f"| {chi} | {name} | {om:g} | " + " | ".join(f"{v:.2f}" for v in vals) + " |")
-    return "\n".join(lines)
+    value = {(r["skew_deg"], r["loading"], r["omega"], r["region"]): r["rms_pct"] for r in rows}
+    keys = sorted({k[:3] for k in value})
+    body = [[f"{chi}", name, f"{om:g}", *(f"{value[(chi, name, om, reg)]:.2f}" for reg in regions)]
+            for chi, name, om in keys]  # fmt: skip
+    return markdown_table(["χ [°]", "loading", "ω", *regions], body)
