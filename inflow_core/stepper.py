@@ -59,12 +59,13 @@ class CoreState:
     #: CONSISTENCY_REFRESH steps; part of the state so that a restored state continues bit for bit)
     consistency_row: np.ndarray | None = None
     consistency_x: float = 0.0
+    h_prev: float = 0.0  # the previous step's length (the midpoint extrapolation of λ_m scales with h/h_prev)
 
     def copy(self) -> CoreState:
         row = None if self.consistency_row is None else self.consistency_row.copy()
         return CoreState(
             self.alpha_c.copy(), self.alpha_s.copy(), self.lambda_m, self.lambda_m_prev, self.steps,
-            self.clamp_count, self.flow, row, self.consistency_x,
+            self.clamp_count, self.flow, row, self.consistency_x, self.h_prev,
         )  # fmt: skip
 
 
@@ -121,14 +122,24 @@ class FixedStepCore:
             return self._linear_flow
         return self.model.rotor_flow(lambda_m, mu, lambda_f)
 
-    def step(self, tau_c, tau_s, mu: float = 0.0, lambda_f: float = 0.0) -> CoreState:
-        """One step with loads τ (and flight state μ, λ_f in rotor mode) held over the step (zero-order hold)."""
+    def step(self, tau_c, tau_s, mu: float = 0.0, lambda_f: float = 0.0, h: float | None = None) -> CoreState:
+        """One step with loads τ (and flight state μ, λ_f in rotor mode) held over the step (zero-order hold).
+
+        ``h`` overrides the step length for this step (rotor mode with a varying rotor speed: h = Ω dt); by default
+        the core's fixed ``dt``.
+        """
         st = self.state
         tau_c = _vector("tau_c", tau_c, self.model.cos.size)
         tau_s = _vector("tau_s", tau_s, self.model.sin.size)
-        lam_mid = st.lambda_m if st.lambda_m_prev is None else 1.5 * st.lambda_m - 0.5 * st.lambda_m_prev
+        if h is None:
+            h = self._dt
+        elif not (math.isfinite(h) and h > 0):
+            raise InflowConfigError(f"step h must be finite and > 0, got {h!r}")
+        if st.lambda_m_prev is None or st.h_prev <= 0.0:
+            lam_mid = st.lambda_m
+        else:  # λ at the midpoint of this step, extrapolated from the last two levels
+            lam_mid = st.lambda_m + 0.5 * (h / st.h_prev) * (st.lambda_m - st.lambda_m_prev)
         flow = self.flow_for(lam_mid, mu, lambda_f)
-        h = self.dt
         new_alpha = []
         w01 = st.lambda_m / MEAN_INFLOW_GAIN
         L_mid = w_mid = None
@@ -137,7 +148,7 @@ class FixedStepCore:
             if sset.size == 0:
                 new_alpha.append(alpha)
                 continue
-            key = (flow.X, flow.V_T, flow.V_m)
+            key = (flow.X, flow.V_T, flow.V_m, h)
             cached = self._cache[k]
             if cached is not None and cached[0] == key:  # identical coefficients: the same matrices, bit for bit
                 L, dv, lu, piv = cached[1]
@@ -170,7 +181,7 @@ class FixedStepCore:
             raise InflowConfigError("the step produced non-finite states; check the inputs")
         self.state = CoreState(
             new_alpha[0], new_alpha[1], new_lambda, st.lambda_m, st.steps + 1, st.clamp_count + flow.clamped, flow,
-            row, row_x,
+            row, row_x, h,
         )  # fmt: skip
         return self.state
 

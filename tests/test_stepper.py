@@ -194,3 +194,24 @@ def test_inputs_are_validated_by_name_and_shape():
         FixedStepCore(MODEL_SMALL, 0.0)
     with pytest.raises(InflowConfigError, match="mu must be finite"):
         core.step(np.zeros(MODEL_SMALL.cos.size), np.zeros(MODEL_SMALL.sin.size), float("inf"), 0.0)
+
+
+def test_variable_step_length():
+    """An explicit h equal to dt reproduces the fixed step bit for bit; a varying h (a varying rotor speed) keeps the
+    steady state exactly."""
+    m = MODEL_SMALL
+    tau = m.tau_from_rotor_coefficients(0.007, 2e-4, -1e-4)
+    a, b = FixedStepCore(m, 0.2), FixedStepCore(m, 0.2)
+    a.initialize_steady(*m.tau_from_rotor_coefficients(0.005), 0.1, 0.01)
+    b.initialize_steady(*m.tau_from_rotor_coefficients(0.005), 0.1, 0.01)
+    for _ in range(20):
+        sa, sb = a.step(*tau, 0.1, 0.01), b.step(*tau, 0.1, 0.01, h=0.2)
+    assert np.array_equal(sa.alpha_c, sb.alpha_c) and sa.lambda_m == sb.lambda_m
+    core = FixedStepCore(m, 0.2)
+    _, _, lam, _ = m.steady_rotor(*tau, 0.1, 0.01)
+    core.initialize_steady(*tau, 0.1, 0.01)
+    for k in range(50):
+        st = core.step(*tau, 0.1, 0.01, h=0.1 + 0.2 * (k % 3))
+    assert st.lambda_m == pytest.approx(lam, rel=1e-12)
+    with pytest.raises(InflowConfigError, match="step h must be finite and > 0"):
+        core.step(*tau, 0.1, 0.01, h=-1.0)
