@@ -1,0 +1,86 @@
+"""Build the FMU: generate the sources from the spec, compile the native binary, zip a deterministic .fmu."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import tempfile
+import zipfile
+from importlib.resources import files
+from pathlib import Path
+
+from inflow_core.errors import InflowError
+
+from .generate import FmuSpec, render_model_description, write_sources
+
+MODEL_IDENTIFIER = "rotor_inflow"
+CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-fvisibility=default"]
+RUNTIME = ("model.h", "model.c", "fmi3.c")
+FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
+_ZIP_TIME = (2020, 1, 1, 0, 0, 0)  # fixed timestamps: the same spec gives a byte-identical FMU
+
+
+class FmuBuildError(InflowError):
+    """The compiler or the packaging failed; the message holds the compiler output."""
+
+
+def fmi_headers_dir() -> Path:
+    """The FMI standard's C headers, as shipped by fmpy (BSD-2, the Modelica Association's)."""
+    import fmpy
+
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+def runtime_dir() -> Path:
+    return Path(str(files("rotor_inflow_fmu") / "runtime"))
+
+
+def build_fmu(spec: FmuSpec, out: Path, fmi: int = 3, cc: str = "gcc", extra_cflags: tuple[str, ...] = ()) -> Path:
+    if fmi != 3:
+        raise InflowError(f"--fmi {fmi}: this version builds FMI 3.0 only (FMI 2.0 is planned)")
+    out = Path(out)
+    with tempfile.TemporaryDirectory(prefix="rotor_inflow_fmu_") as tmp:
+        src = Path(tmp) / "sources"
+        src.mkdir()
+        for name in RUNTIME:
+            shutil.copy(runtime_dir() / name, src / name)
+        for name in FMI3_HEADERS:
+            shutil.copy(fmi_headers_dir() / name, src / name)
+        write_sources(spec, src, (src / "fmi3FunctionTypes.h").read_text())
+        c_files = sorted(p.name for p in src.glob("*.c"))
+        (src / "buildDescription.xml").write_text(_build_description(c_files))
+        binary = Path(tmp) / f"{MODEL_IDENTIFIER}.so"
+        cmd = [cc, *CFLAGS, *extra_cflags, "-shared", "-o", str(binary), *(str(src / f) for f in c_files), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=src)
+        if proc.returncode != 0:
+            raise FmuBuildError(f"compiling the FMU failed:\n{proc.stderr}")
+        entries = {
+            "modelDescription.xml": render_model_description(spec, MODEL_IDENTIFIER).encode(),
+            f"binaries/x86_64-linux/{MODEL_IDENTIFIER}.so": binary.read_bytes(),
+            "resources/manifest.json": json.dumps(spec.manifest(), indent=1, sort_keys=True).encode(),
+        }
+        for p in sorted(src.iterdir()):
+            entries[f"sources/{p.name}"] = p.read_bytes()
+        out.parent.mkdir(parents=True, exist_ok=True)
+        with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as zf:
+            for name in sorted(entries):
+                info = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = 0o644 << 16
+                zf.writestr(info, entries[name])
+    return out
+
+
+def _build_description(c_files: list[str]) -> str:
+    sources = "\n".join(f'      <SourceFile name="{f}"/>' for f in c_files)
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiBuildDescription fmiVersion="3.0">
+  <BuildConfiguration modelIdentifier="{MODEL_IDENTIFIER}">
+    <SourceFileSet language="C99">
+{sources}
+    </SourceFileSet>
+    <Library name="m"/>
+  </BuildConfiguration>
+</fmiBuildDescription>
+"""

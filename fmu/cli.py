@@ -1,0 +1,66 @@
+"""``rotor-inflow fmu build``: registered into the core CLI through the ``rotor_inflow.commands`` entry point."""
+
+from __future__ import annotations
+
+import sys
+import tomllib
+from pathlib import Path
+
+from inflow_core.errors import InflowConfigError
+
+from .generate import FmuSpec, Probe
+
+
+def read_probes(path: Path) -> tuple[Probe, ...]:
+    """probes.toml: [[probe]] tables with name, x, y, z [m] in the hub frame (x nose, y right, z down)."""
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise InflowConfigError(f"cannot read probes file {str(path)!r}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InflowConfigError(f"probes file {str(path)!r} is not valid TOML: {exc}") from None
+    unknown = set(data) - {"probe"}
+    if unknown:
+        raise InflowConfigError(f"probes file {str(path)!r}: unknown key(s) {sorted(unknown)}; allowed: probe")
+    probes = []
+    for i, entry in enumerate(data.get("probe", [])):
+        if not isinstance(entry, dict):
+            raise InflowConfigError(f"probes file: probe[{i}] must be a table with name, x, y, z")
+        missing = {"name", "x", "y", "z"} - set(entry)
+        extra = set(entry) - {"name", "x", "y", "z"}
+        if missing or extra:
+            raise InflowConfigError(f"probes file: probe[{i}] keys missing {sorted(missing)} / unknown {sorted(extra)}")
+        try:
+            probes.append(Probe(str(entry["name"]), float(entry["x"]), float(entry["y"]), float(entry["z"])))
+        except (TypeError, ValueError):
+            raise InflowConfigError(f"probes file: probe[{i}] x, y, z must be numbers") from None
+    return tuple(probes)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("fmu", help="FMI co-simulation export")
+    fsub = p.add_subparsers(dest="fmu_command", required=True, metavar="ACTION")
+    b = fsub.add_parser("build", help="build a native FMI co-simulation FMU")
+    b.add_argument("--fmi", type=int, default=3, help="FMI version (3)")
+    b.add_argument("--odd", type=int, default=12, help="highest odd harmonic M_o (default 12)")
+    b.add_argument("--even", default="8", help="highest even harmonic M_e or 'none' (default 8)")
+    b.add_argument("--probes", type=Path, help="probes.toml: [[probe]] name, x, y, z [m], hub frame")
+    b.add_argument("--step", type=float, default=0.001, help="fixed internal step [s] (default 0.001)")
+    b.add_argument("--radius", type=float, default=7.315, help="rotor radius R [m] (default 7.315, AH-1S)")
+    b.add_argument("--out", type=Path, required=True, help="output .fmu")
+    b.set_defaults(execute=run_build)
+
+
+def run_build(args) -> int:
+    from .build import build_fmu
+
+    even = None if str(args.even).lower() == "none" else args.even
+    try:
+        even = None if even is None else int(even)
+    except ValueError:
+        raise InflowConfigError(f"--even {args.even!r} must be an integer or 'none'") from None
+    probes = read_probes(args.probes) if args.probes else ()
+    spec = FmuSpec(odd=args.odd, even=even, step_s=args.step, radius_m=args.radius, probes=probes)
+    path = build_fmu(spec, args.out, fmi=args.fmi)
+    print(f"wrote {path} (token {spec.token()})", file=sys.stderr)
+    return 0

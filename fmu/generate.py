@@ -1,0 +1,293 @@
+"""Generated artefacts of the FMU, all from one hashed description (STYLE 2–4): config.h (sizes, value references,
+constants), model_data.c (the precomputed tables as ``static const`` arrays with round-trip literals),
+modelDescription.xml (FMI 3.0), and stubs for the FMI functions this FMU does not support."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from xml.sax.saxutils import escape
+
+import numpy as np
+
+from inflow_core.errors import InflowConfigError
+from inflow_core.model import MEAN_INFLOW_GAIN, MIN_MASS_FLOW, FiniteStateModel
+from inflow_core.outputs import BLEND_EPS, BLEND_GAIN, BLEND_OUTBOARD, FieldMap
+from inflow_core.stepper import CONSISTENCY_REFRESH, GAMMA_SDIRK
+
+VR = {
+    "time": 0, "rotor_speed": 1, "air_density": 2, "freestream_x": 3, "freestream_y": 4, "freestream_z": 5,
+    "thrust": 6, "roll_moment": 7, "pitch_moment": 8, "radius": 10, "rotation_sense": 11, "lambda_0": 20,
+    "lambda_1c": 21, "lambda_1s": 22, "mean_inflow": 23, "wake_skew": 24, "mass_flow": 25, "clamp_count": 26,
+    "disk_inflow": 30,
+}  # fmt: skip
+VR_PROBE0 = 100
+
+
+@dataclass(frozen=True)
+class Probe:
+    """An output point, hub frame (x to the nose, y right, z down the shaft) [m]."""
+
+    name: str
+    x: float
+    y: float
+    z: float
+
+
+@dataclass(frozen=True)
+class FmuSpec:
+    """Everything that determines the FMU's generated files; its hash is the instantiation token."""
+
+    odd: int = 12
+    even: int | None = 8
+    step_s: float = 0.001
+    radius_m: float = 7.315  # AH-1S main rotor (44 ft diameter)
+    grid_radii: int = 8
+    grid_azimuths: int = 8
+    default_rotor_speed: float = 33.93  # [rad/s] AH-1S, 324 rpm
+    probes: tuple[Probe, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        if self.odd < 1:
+            raise InflowConfigError(f"the FMU needs M_o >= 1 (moments), got odd={self.odd}")
+        for name in ("step_s", "radius_m", "default_rotor_speed"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise InflowConfigError(f"{name} must be finite and > 0, got {v!r}")
+        seen = set()
+        for p in self.probes:
+            if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,40}", p.name) or p.name in seen:
+                raise InflowConfigError(f"probe name {p.name!r} must be a unique identifier (letters, digits, _)")
+            seen.add(p.name)
+            if not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
+                raise InflowConfigError(f"probe {p.name!r} has a non-finite position")
+            if p.z > 0:
+                raise InflowConfigError(
+                    f"probe {p.name!r} at z = {p.z} m lies below the disk; this FMU gives the field on and above the "
+                    "disk (z <= 0); wake probes need the time-domain wake with sideslip, not yet in the FMU"
+                )
+
+    def manifest(self) -> dict:
+        d = asdict(self)
+        d["format"] = "rotor-inflow-fmu/1"
+        return d
+
+    def token(self) -> str:
+        text = json.dumps(self.manifest(), sort_keys=True)
+        return "{" + hashlib.sha256(text.encode()).hexdigest()[:32] + "}"
+
+
+def grid_points(spec: FmuSpec) -> np.ndarray:
+    """Disk grid over R, hub frame: equal-area radii × azimuths from the tail toward starboard (rotor ψ for a CCW
+    rotor); the FMU's ``disk_inflow`` array in this order (radius major)."""
+    r = np.sqrt((np.arange(spec.grid_radii) + 0.5) / spec.grid_radii)
+    psi = np.arange(spec.grid_azimuths) * 2.0 * math.pi / spec.grid_azimuths
+    rr, pp = np.meshgrid(r, psi, indexing="ij")
+    return np.column_stack([(-rr * np.cos(pp)).ravel(), (rr * np.sin(pp)).ravel(), np.zeros(rr.size)])
+
+
+def output_points(spec: FmuSpec) -> np.ndarray:
+    """Grid then probes, over R, hub frame (= rotor frame of THEORY with x to the nose)."""
+    probes = np.array([[p.x, p.y, p.z] for p in spec.probes]).reshape(-1, 3) / spec.radius_m
+    return np.vstack([grid_points(spec), probes])
+
+
+def tables(spec: FmuSpec) -> dict[str, np.ndarray]:
+    model = FiniteStateModel(spec.odd, spec.even)
+    pts = output_points(spec)
+    fmap = FieldMap(model, pts, downstream=False)
+    t: dict[str, np.ndarray] = {}
+    for suffix, s in (("C", model.cos), ("S", model.sin)):
+        t[f"T_GAMMA_{suffix}"] = s.gamma.ravel()
+        t[f"T_D_{suffix}"] = s.D.ravel()
+        t[f"T_MNH_{suffix}"] = s.M_NH.ravel()
+        t[f"T_MNHINV_{suffix}"] = s.M_NH_inv.ravel()
+        t[f"T_S_{suffix}"] = s.S
+        t[f"T_P1_{suffix}"] = s.p1.ravel().astype(np.int8)
+        t[f"T_P2_{suffix}"] = s.p2.ravel().astype(np.int8)
+        t[f"T_SIGN_{suffix}"] = s.sign.ravel().astype(np.int8)
+    t["T_M_C"] = np.array([m for m, _ in model.cos.states], dtype=np.int32)
+    t["T_PAIR_C"] = np.array(
+        [model.sin.states.index((m, n)) if (m, n) in model.sin.states else -1 for m, n in model.cos.states],
+        dtype=np.int32,
+    )
+    t["T_MAP"] = fmap._stacked.ravel()
+    t["T_OUT_X"] = pts[:, 0]
+    t["T_OUT_Y"] = pts[:, 1]
+    t["T_OUT_ETA"] = fmap.eta
+    return t
+
+
+def _c_literal(v) -> str:
+    if isinstance(v, (np.integer, int)):
+        return str(int(v))
+    return repr(float(v))  # shortest round-trip decimal (STYLE 4)
+
+
+def _c_type(arr: np.ndarray) -> str:
+    return {"int8": "signed char", "int32": "int"}.get(str(arr.dtype), "double")
+
+
+def render_config_h(spec: FmuSpec) -> str:
+    model = FiniteStateModel(spec.odd, spec.even)
+    c, s = model.cos, model.sin
+    n_grid = spec.grid_radii * spec.grid_azimuths
+    defs = {
+        "N_C": c.size, "N_S": s.size, "N_GRID": n_grid, "N_PROBE": len(spec.probes),
+        "N_OUT": n_grid + len(spec.probes), "MAX_POW": max(c.max_power, s.max_power), "I01": c.index_01,
+        "I12C": c.states.index((1, 2)) if (1, 2) in c.states else -1,
+        "I12S": s.states.index((1, 2)) if (1, 2) in s.states else -1,
+        "CONSISTENCY_REFRESH": CONSISTENCY_REFRESH,
+    }  # fmt: skip
+    consts = {
+        "GAMMA_SDIRK": GAMMA_SDIRK, "MIN_MASS_FLOW": MIN_MASS_FLOW, "MEAN_INFLOW_GAIN": MEAN_INFLOW_GAIN,
+        "BLEND_GAIN": BLEND_GAIN, "BLEND_EPS": BLEND_EPS, "BLEND_OUTBOARD": BLEND_OUTBOARD,
+        "TAU_CT": math.sqrt(3.0) / 4.0, "TAU_MOMENT": 0.5 * math.sqrt(7.5), "BUILD_RADIUS": spec.radius_m,
+        "FIXED_STEP": spec.step_s, "DEFAULT_ROTOR_SPEED": spec.default_rotor_speed,
+    }  # fmt: skip
+    lines = ["/* generated by rotor_inflow_fmu.generate: do not edit */", "#ifndef ROTOR_INFLOW_CONFIG_H",
+             "#define ROTOR_INFLOW_CONFIG_H", ""]  # fmt: skip
+    lines += [f"#define {k} {v}" for k, v in defs.items()]
+    lines += [f"#define {k} ({_c_literal(v)})" for k, v in consts.items()]
+    lines.append(f'#define INSTANTIATION_TOKEN "{spec.token()}"')
+    for name, vr in VR.items():
+        lines.append(f"#define VR_{name.upper()} {vr}")
+    lines.append(f"#define VR_PROBE0 {VR_PROBE0}")
+    lines.append("")
+    for name, arr in tables(spec).items():
+        lines.append(f"extern const {_c_type(arr)} {name}[{max(arr.size, 1)}];")
+    lines += ["", "#endif", ""]
+    return "\n".join(lines)
+
+
+def render_model_data_c(spec: FmuSpec) -> str:
+    out = ['/* generated by rotor_inflow_fmu.generate: the precomputed tables (numbers only) */', '#include "config.h"',
+           ""]  # fmt: skip
+    for name, arr in tables(spec).items():
+        vals = [_c_literal(v) for v in arr.ravel()] or ["0"]
+        body = ",\n".join(", ".join(vals[i : i + 6]) for i in range(0, len(vals), 6))
+        out.append(f"const {_c_type(arr)} {name}[{max(arr.size, 1)}] = {{\n{body}\n}};\n")
+    return "\n".join(out)
+
+
+_UNITS = {"rad/s": ("s", -1), "kg/m3": ("kg", 1, "m", -3), "m/s": ("m", 1, "s", -1), "N": ("kg", 1, "m", 1, "s", -2),
+          "N.m": ("kg", 1, "m", 2, "s", -2), "m": ("m", 1), "rad": ("rad", 1), "s": ("s", 1)}  # fmt: skip
+
+
+def _unit_xml() -> str:
+    rows = []
+    for name, spec in _UNITS.items():
+        attrs = " ".join(f'{spec[i]}="{spec[i + 1]}"' for i in range(0, len(spec), 2))
+        rows.append(f'    <Unit name="{name}"><BaseUnit {attrs}/></Unit>')
+    return "  <UnitDefinitions>\n" + "\n".join(rows) + "\n  </UnitDefinitions>"
+
+
+def render_model_description(spec: FmuSpec, model_identifier: str = "rotor_inflow") -> str:
+    inputs = [("rotor_speed", "rad/s", spec.default_rotor_speed, "rotor angular speed Ω"),
+              ("air_density", "kg/m3", 1.225, "air density ρ"),
+              ("freestream_x", "m/s", 0.0, "air velocity relative to the hub, hub x (to the nose): < 0 forward flight"),
+              ("freestream_y", "m/s", 0.0, "air velocity relative to the hub, hub y (right)"),
+              ("freestream_z", "m/s", 0.0, "air velocity relative to the hub, hub z (down the shaft): > 0 climb"),
+              ("thrust", "N", 0.0, "rotor thrust, positive up the shaft"),
+              ("roll_moment", "N.m", 0.0, "aerodynamic hub moment about x (right side down +)"),
+              ("pitch_moment", "N.m", 0.0, "aerodynamic hub moment about y (nose up +)")]  # fmt: skip
+    outs = [("lambda_0", "", "Pitt-Peters λ_0: Galerkin projection of the disk inflow [-] (ΩR)"),
+            ("lambda_1c", "", "λ_1c, rotor azimuth from the tail, hub-fixed [-]"),
+            ("lambda_1s", "", "λ_1s [-]"),
+            ("mean_inflow", "", "momentum mean inflow λ_m [-]"),
+            ("wake_skew", "rad", "wake skew angle χ"),
+            ("mass_flow", "", "mass-flow parameter V_m [-]")]  # fmt: skip
+    v = ['    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" unit="s"/>']
+    for name, unit, start, desc in inputs:
+        v.append(f'    <Float64 name="{name}" valueReference="{VR[name]}" causality="input" variability="continuous" '
+                 f'unit="{unit}" start="{_c_literal(start)}" description="{escape(desc)}"/>')  # fmt: skip
+    v.append(f'    <Float64 name="radius" valueReference="{VR["radius"]}" causality="parameter" variability="fixed" '
+             f'unit="m" start="{_c_literal(spec.radius_m)}" description="rotor radius R (the probe maps were made for '
+             'this value)"/>')  # fmt: skip
+    v.append(f'    <Float64 name="rotation_sense" valueReference="{VR["rotation_sense"]}" causality="parameter" '
+             'variability="fixed" start="1.0" description="+1 counter-clockwise seen from above, -1 clockwise"/>')
+    for name, unit, desc in outs:
+        u = f' unit="{unit}"' if unit else ""
+        v.append(f'    <Float64 name="{name}" valueReference="{VR[name]}" causality="output" variability="continuous"'
+                 f'{u} description="{escape(desc)}"/>')  # fmt: skip
+    v.append(f'    <Int64 name="clamp_count" valueReference="{VR["clamp_count"]}" causality="output" '
+             'variability="discrete" description="uses of the mass-flow floor since initialisation"/>')
+    n_grid = spec.grid_radii * spec.grid_azimuths
+    v.append(f'    <Float64 name="disk_inflow" valueReference="{VR["disk_inflow"]}" causality="output" '
+             'variability="continuous" unit="m/s" description="induced velocity (down) at the disk grid, radius '
+             f'major">\n      <Dimension start="{n_grid}"/>\n    </Float64>')  # fmt: skip
+    probe_vrs = []
+    for i, p in enumerate(spec.probes):
+        for j, comp in enumerate("uvw"):
+            vr = VR_PROBE0 + 3 * i + j
+            probe_vrs.append(vr)
+            v.append(f'    <Float64 name="{p.name}_{comp}" valueReference="{vr}" causality="output" '
+                     f'variability="continuous" unit="m/s" description="induced velocity {comp} at probe {p.name} '
+                     f'({p.x}, {p.y}, {p.z}) m, hub frame"/>')  # fmt: skip
+    out_vrs = [VR[n] for n, _, _ in outs] + [VR["clamp_count"], VR["disk_inflow"], *probe_vrs]
+    structure = "\n".join(f'    <Output valueReference="{vr}"/>' for vr in out_vrs)
+    structure += "\n" + "\n".join(f'    <InitialUnknown valueReference="{vr}"/>' for vr in out_vrs)
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="rotor_inflow" instantiationToken="{spec.token()}"
+  description="Finite-state nonlinear inflow (Huang-Peters) of a lifting rotor, truncation ({spec.odd}, {spec.even})"
+  generationTool="rotor-inflow" variableNamingConvention="flat">
+  <CoSimulation modelIdentifier="{model_identifier}" canHandleVariableCommunicationStepSize="true"
+    fixedInternalStepSize="{_c_literal(spec.step_s)}" canGetAndSetFMUState="true" canSerializeFMUState="true"
+    canBeInstantiatedOnlyOncePerProcess="false" hasEventMode="false" providesIntermediateUpdate="false"/>
+{_unit_xml()}
+  <DefaultExperiment startTime="0.0" stepSize="{_c_literal(spec.step_s)}"/>
+  <ModelVariables>
+{chr(10).join(v)}
+  </ModelVariables>
+  <ModelStructure>
+{structure}
+  </ModelStructure>
+</fmiModelDescription>
+"""
+
+
+_IMPLEMENTED3 = {
+    "fmi3GetVersion", "fmi3SetDebugLogging", "fmi3InstantiateModelExchange", "fmi3InstantiateCoSimulation",
+    "fmi3InstantiateScheduledExecution", "fmi3FreeInstance", "fmi3EnterInitializationMode",
+    "fmi3ExitInitializationMode", "fmi3EnterEventMode", "fmi3Terminate", "fmi3Reset", "fmi3GetFloat64",
+    "fmi3SetFloat64", "fmi3GetInt64", "fmi3GetFMUState", "fmi3SetFMUState", "fmi3FreeFMUState",
+    "fmi3SerializedFMUStateSize", "fmi3SerializeFMUState", "fmi3DeserializeFMUState", "fmi3EnterStepMode",
+    "fmi3DoStep",
+}  # fmt: skip
+
+
+def render_unsupported_fmi3(function_types_h: str) -> str:
+    """Definitions returning fmi3Error (with a log-free body) for every FMI 3 function not in fmi3.c, generated from
+    the standard's own fmi3FunctionTypes.h so every exported symbol exists with its exact signature."""
+    out = ["/* generated: the FMI 3 functions this FMU does not support */", '#include "fmi3Functions.h"', ""]
+    pattern = re.compile(r"typedef\s+fmi3Status\s+(fmi3\w+)TYPE\s*\(([^;]*?)\);", re.S)
+    for name, params in pattern.findall(function_types_h):
+        if name in _IMPLEMENTED3:
+            continue
+        args = [a.strip() for a in params.replace("\n", " ").split(",") if a.strip()]
+        names = []
+        for a in args:
+            m = re.search(r"(\w+)\s*(\[\s*\])?\s*$", a)
+            names.append(m.group(1))
+        body = " ".join(f"(void){n};" for n in names)
+        out.append(f"fmi3Status {name}({', '.join(args)}) {{ {body} return fmi3Error; }}")
+    return "\n".join(out) + "\n"
+
+
+def write_sources(spec: FmuSpec, folder: Path, function_types_h: str) -> list[Path]:
+    folder.mkdir(parents=True, exist_ok=True)
+    files = {
+        "config.h": render_config_h(spec),
+        "model_data.c": render_model_data_c(spec),
+        "fmi3_unsupported.c": render_unsupported_fmi3(function_types_h),
+    }
+    paths = []
+    for name, text in files.items():
+        p = folder / name
+        p.write_text(text)
+        paths.append(p)
+    return paths

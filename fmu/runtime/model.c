@@ -1,0 +1,429 @@
+/* rotor-inflow FMU: the finite-state inflow model (see model.h).  Equation references: THEORY.md of the project. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "model.h"
+
+#define N_ALL (N_C + N_S)
+#define N_MAX (N_C > N_S ? N_C : N_S)
+#define PI 3.14159265358979323846
+
+typedef struct {
+    int n;
+    const double *gamma, *d, *mnh, *mnh_inv, *s;
+    const signed char *p1, *p2, *sign;
+    int i01;
+} SetTables;
+
+static void set_tables(int k, SetTables *t)
+{
+    if (k == 0) {
+        t->n = N_C; t->gamma = T_GAMMA_C; t->d = T_D_C; t->mnh = T_MNH_C; t->mnh_inv = T_MNHINV_C; t->s = T_S_C;
+        t->p1 = T_P1_C; t->p2 = T_P2_C; t->sign = T_SIGN_C; t->i01 = I01;
+    } else {
+        t->n = N_S; t->gamma = T_GAMMA_S; t->d = T_D_S; t->mnh = T_MNH_S; t->mnh_inv = T_MNHINV_S; t->s = T_S_S;
+        t->p1 = T_P1_S; t->p2 = T_P2_S; t->sign = T_SIGN_S; t->i01 = -1;
+    }
+}
+
+/* ---------------------------------------------------------------------------------------------------------- */
+/* mass flow and skew (THEORY 2.6, 7.1-7.2); the same operations, in the same order, as FiniteStateModel      */
+/* ---------------------------------------------------------------------------------------------------------- */
+typedef struct { double v_t, v_m, skew, x; int clamped; } Flow;
+
+static Flow rotor_flow(double lambda_m, double mu, double lambda_f)
+{
+    Flow f;
+    double normal = lambda_f + lambda_m;
+    double v_t;
+    mu = fabs(mu);
+    v_t = hypot(mu, normal);
+    f.clamped = 0;
+    if (v_t < MIN_MASS_FLOW) { v_t = MIN_MASS_FLOW; f.clamped++; }
+    f.v_t = v_t;
+    f.v_m = (mu * mu + normal * (lambda_f + 2.0 * lambda_m)) / v_t;
+    if (f.v_m < MIN_MASS_FLOW) { f.v_m = MIN_MASS_FLOW; f.clamped++; }
+    f.skew = (mu > 0 || normal != 0) ? atan2(mu, fabs(normal)) : 0.0;
+    f.x = tan(f.skew / 2.0);
+    return f;
+}
+
+static void skew_parameter(double lambda_m, double mu, double lambda_f, double *x, double *dx)
+{
+    double n = lambda_f + lambda_m, r2, chi, dchi;
+    mu = fabs(mu);
+    r2 = mu * mu + n * n;
+    if (r2 == 0.0) { *x = 0.0; *dx = 0.0; return; }
+    chi = atan2(mu, fabs(n));
+    *x = tan(chi / 2.0);
+    dchi = -mu * copysign(1.0, n) / r2;
+    *dx = 0.5 * (1.0 + *x * *x) * dchi;
+}
+
+/* ---------------------------------------------------------------------------------------------------------- */
+/* linear algebra                                                                                               */
+/* ---------------------------------------------------------------------------------------------------------- */
+static void influence(const SetTables *t, double x, double *L, int derivative)
+{
+    double xp[MAX_POW + 1];
+    int k, i, n2 = t->n * t->n;
+    for (k = 0; k <= MAX_POW; k++) {
+        if (!derivative) xp[k] = pow(x, (double)k);
+        else xp[k] = k > 0 ? (double)k * pow(x, (double)(k - 1)) : 0.0;
+    }
+    for (i = 0; i < n2; i++) L[i] = (xp[t->p1[i]] + (double)t->sign[i] * xp[t->p2[i]]) * t->gamma[i];
+}
+
+static void matvec(int n, const double *a, const double *x, double *y)
+{
+    int i, j;
+    for (i = 0; i < n; i++) {
+        double s = 0.0;
+        for (j = 0; j < n; j++) s += a[i * n + j] * x[j];
+        y[i] = s;
+    }
+}
+
+/* LU with partial pivoting, row major, in place; returns 0 or the 1-based index of a zero pivot */
+static int lu_factor(int n, double *a, int *piv)
+{
+    int i, j, k;
+    for (k = 0; k < n; k++) {
+        int p = k;
+        double best = fabs(a[k * n + k]);
+        for (i = k + 1; i < n; i++) if (fabs(a[i * n + k]) > best) { best = fabs(a[i * n + k]); p = i; }
+        piv[k] = p;
+        if (best == 0.0) return k + 1;
+        if (p != k) for (j = 0; j < n; j++) { double tmp = a[k * n + j]; a[k * n + j] = a[p * n + j]; a[p * n + j] = tmp; }
+        for (i = k + 1; i < n; i++) {
+            double l = a[i * n + k] / a[k * n + k];
+            a[i * n + k] = l;
+            for (j = k + 1; j < n; j++) a[i * n + j] -= l * a[k * n + j];
+        }
+    }
+    return 0;
+}
+
+static void lu_solve(int n, const double *lu, const int *piv, double *b)
+{
+    int i, j;
+    for (i = 0; i < n; i++) if (piv[i] != i) { double t = b[i]; b[i] = b[piv[i]]; b[piv[i]] = t; }
+    for (i = 0; i < n; i++) for (j = 0; j < i; j++) b[i] -= lu[i * n + j] * b[j];
+    for (i = n - 1; i >= 0; i--) {
+        for (j = i + 1; j < n; j++) b[i] -= lu[i * n + j] * b[j];
+        b[i] /= lu[i * n + i];
+    }
+}
+
+/* solve A^T y = b from the LU of A */
+static void lu_solve_transposed(int n, const double *lu, const int *piv, double *b)
+{
+    int i, j;
+    for (i = 0; i < n; i++) {  /* U^T z = b */
+        for (j = 0; j < i; j++) b[i] -= lu[j * n + i] * b[j];
+        b[i] /= lu[i * n + i];
+    }
+    for (i = n - 1; i >= 0; i--) for (j = i + 1; j < n; j++) b[i] -= lu[j * n + i] * b[j];  /* L^T */
+    for (i = n - 1; i >= 0; i--) if (piv[i] != i) { double t = b[i]; b[i] = b[piv[i]]; b[piv[i]] = t; }
+}
+
+/* ---------------------------------------------------------------------------------------------------------- */
+/* loads, frames                                                                                                */
+/* ---------------------------------------------------------------------------------------------------------- */
+typedef struct { double omega_r, mu, lambda_f, beta, ct, c_roll, c_pitch; } Nondim;
+
+static Nondim nondimensional(const ModelData *m, double beta_keep)
+{
+    Nondim d;
+    double s = m->rotation_sense, fx = m->freestream[0], fy = s * m->freestream[1], q;
+    double area = PI * m->radius * m->radius, roll, pitch, cb, sb;
+    d.omega_r = m->rotor_speed * m->radius;
+    q = hypot(fx, fy);
+    d.mu = q / d.omega_r;
+    d.lambda_f = m->freestream[2] / d.omega_r;
+    d.beta = q > 0.0 ? atan2(-fy, -fx) : beta_keep;  /* azimuth of the upstream direction */
+    d.ct = m->thrust / (m->air_density * area * d.omega_r * d.omega_r);
+    roll = s * m->roll_moment / (m->air_density * area * m->radius * d.omega_r * d.omega_r);
+    pitch = m->pitch_moment / (m->air_density * area * m->radius * d.omega_r * d.omega_r);
+    cb = cos(d.beta); sb = sin(d.beta);
+    d.c_roll = roll * cb + pitch * sb;    /* hub moments into the wind axes */
+    d.c_pitch = -roll * sb + pitch * cb;
+    return d;
+}
+
+static void loads(const Nondim *d, double *tau)
+{
+    memset(tau, 0, sizeof(double) * N_ALL);
+    tau[I01] = TAU_CT * d->ct;                              /* THEORY 2.3: tau_1^0 = (sqrt3/4) C_T */
+    if (I12C >= 0) tau[I12C] = TAU_MOMENT * (-d->c_pitch);   /* tau_2^1 = 1/2 sqrt(15/2) C_c, C_c = -C_M */
+    if (I12S >= 0) tau[N_C + I12S] = TAU_MOMENT * (-d->c_roll);
+}
+
+/* rotate harmonic pairs: the same field seen from an azimuth origin moved by delta (psi' = psi + delta) */
+static void rotate_states(const double *in, double *out, double delta)
+{
+    int i;
+    memcpy(out, in, sizeof(double) * N_ALL);
+    for (i = 0; i < N_C; i++) {
+        int j = T_PAIR_C[i];
+        if (j >= 0) {
+            double a = in[i], b = in[N_C + j], c = cos(T_M_C[i] * delta), s = sin(T_M_C[i] * delta);
+            out[i] = a * c - b * s;
+            out[N_C + j] = a * s + b * c;
+        }
+    }
+}
+
+/* ---------------------------------------------------------------------------------------------------------- */
+/* steady state (FiniteStateModel.steady_rotor)                                                               */
+/* ---------------------------------------------------------------------------------------------------------- */
+static double g_momentum(double lam, double mu, double lf, double target)
+{
+    return lam * rotor_flow(lam, mu, lf).v_t - target;
+}
+
+static double bisect(double lo, double hi, double mu, double lf, double target)
+{
+    double flo = g_momentum(lo, mu, lf, target);
+    int it;
+    for (it = 0; it < 200; it++) {
+        double mid = 0.5 * (lo + hi), fm = g_momentum(mid, mu, lf, target);
+        if (fm == 0.0 || (hi - lo) < 1e-15 * fmax(1.0, fabs(mid))) return mid;
+        if ((fm < 0) == (flo < 0)) { lo = mid; flo = fm; } else hi = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
+static double steady_lambda(double tau01, double mu, double lambda_f)
+{
+    double target = MEAN_INFLOW_GAIN * tau01, sign = target >= 0.0 ? 1.0 : -1.0;
+    double lam_h = sqrt(fabs(target)), lf = sign * lambda_f, hi, prev_x, prev_g, best_max = -1.0, best_min = -1.0;
+    int i, found = 0;
+    if (target == 0.0) return 0.0;
+    hi = fabs(lf) + 2.0 * lam_h + 1e-3;
+    prev_x = 0.0;
+    prev_g = g_momentum(0.0, mu, lf, fabs(target));
+    for (i = 1; i <= 4000; i++) {
+        double x = hi * (double)i / 4000.0, g = g_momentum(x, mu, lf, fabs(target));
+        double sp = (prev_g > 0) - (prev_g < 0), sg = (g > 0) - (g < 0);
+        if (sp * sg <= 0) {
+            double r = bisect(prev_x, x, mu, lf, fabs(target));
+            if (!found) best_min = r;
+            best_max = r;
+            found = 1;
+        }
+        prev_x = x; prev_g = g;
+    }
+    if (!found) return NAN;
+    return sign * (lf >= -2.0 * lam_h ? best_max : best_min);
+}
+
+static void steady_states(const double *tau, const Flow *f, double *alpha)
+{
+    int k, i;
+    double L[N_MAX * N_MAX], w[N_MAX], lw[N_MAX];
+    for (k = 0; k < 2; k++) {
+        SetTables t;
+        set_tables(k, &t);
+        if (t.n == 0) continue;
+        influence(&t, f->x, L, 0);
+        for (i = 0; i < t.n; i++) w[i] = tau[k * N_C + i] / (i == t.i01 ? f->v_t : f->v_m);
+        matvec(t.n, L, w, lw);
+        matvec(t.n, t.mnh_inv, lw, alpha + k * N_C);
+    }
+}
+
+int model_check_inputs(const ModelData *m, char *msg, int len)
+{
+    const char *names[] = {"rotor_speed", "air_density", "freestream_x", "freestream_y", "freestream_z", "thrust",
+                           "roll_moment", "pitch_moment", "radius"};
+    double vals[9];
+    int i;
+    vals[0] = m->rotor_speed; vals[1] = m->air_density; vals[2] = m->freestream[0]; vals[3] = m->freestream[1];
+    vals[4] = m->freestream[2]; vals[5] = m->thrust; vals[6] = m->roll_moment; vals[7] = m->pitch_moment;
+    vals[8] = m->radius;
+    for (i = 0; i < 9; i++) {
+        if (!isfinite(vals[i])) { snprintf(msg, len, "%s = %g is not finite", names[i], vals[i]); return -1; }
+    }
+    if (m->rotor_speed <= 0) { snprintf(msg, len, "rotor_speed = %g rad/s must be > 0", m->rotor_speed); return -1; }
+    if (m->air_density <= 0) { snprintf(msg, len, "air_density = %g kg/m3 must be > 0", m->air_density); return -1; }
+    if (m->radius <= 0) { snprintf(msg, len, "radius = %g m must be > 0", m->radius); return -1; }
+    if (m->rotation_sense != 1.0 && m->rotation_sense != -1.0) {
+        snprintf(msg, len, "rotation_sense = %g must be +1 (counter-clockwise) or -1", m->rotation_sense);
+        return -1;
+    }
+    if (N_PROBE > 0 && fabs(m->radius - BUILD_RADIUS) > 1e-12 * BUILD_RADIUS) {
+        snprintf(msg, len, "radius = %.17g m differs from the build radius %.17g m the probe maps were made for",
+                 m->radius, BUILD_RADIUS);
+        return -1;
+    }
+    return 0;
+}
+
+void model_reset(ModelData *m)
+{
+    memset(m->alpha, 0, sizeof(m->alpha));
+    m->lambda_m = m->lambda_prev = m->h_prev = 0.0;
+    m->has_prev = 0;
+    m->have_row = 0;
+    m->row_x = 0.0;
+    m->beta = 0.0;
+    m->steps = 0;
+    m->clamp_count = 0;
+}
+
+int model_initialize(ModelData *m, char *msg, int len)
+{
+    double tau[N_ALL];
+    Nondim d;
+    Flow f;
+    double lam;
+    if (model_check_inputs(m, msg, len)) return -1;
+    model_reset(m);
+    d = nondimensional(m, 0.0);
+    loads(&d, tau);
+    lam = steady_lambda(tau[I01], d.mu, d.lambda_f);
+    if (!isfinite(lam)) { snprintf(msg, len, "no steady mean inflow for C_T = %g", d.ct); return -1; }
+    f = rotor_flow(lam, d.mu, d.lambda_f);
+    steady_states(tau, &f, m->alpha);
+    m->lambda_m = lam;
+    m->beta = d.beta;
+    m->skew = f.skew; m->v_t = f.v_t; m->v_m = f.v_m; m->mu = d.mu; m->lambda_f = d.lambda_f;
+    model_outputs(m);
+    return 0;
+}
+
+/* one internal step of length h = Omega dt in rotor time (inflow_core.stepper.FixedStepCore.step) */
+static int core_step(ModelData *m, const double *tau, double mu, double lf, double h, char *msg, int len)
+{
+    double lam_mid, w01 = m->lambda_m / MEAN_INFLOW_GAIN, new_lambda;
+    static const double gam = GAMMA_SDIRK;
+    double L[N_MAX * N_MAX], S[N_MAX * N_MAX], dv[N_MAX * N_MAX], Lmid[N_C * N_C], w_mid[N_C];
+    double v[N_MAX], base[N_MAX], dtau[N_MAX], w1[N_MAX], f1[N_MAX], w2[N_MAX], lw[N_MAX], next[N_ALL];
+    int piv[N_MAX], k, i, j, info;
+    Flow f;
+    if (!m->has_prev || m->h_prev <= 0.0) lam_mid = m->lambda_m;
+    else lam_mid = m->lambda_m + 0.5 * (h / m->h_prev) * (m->lambda_m - m->lambda_prev);
+    f = rotor_flow(lam_mid, mu, lf);
+    for (k = 0; k < 2; k++) {
+        SetTables t;
+        int n;
+        set_tables(k, &t);
+        n = t.n;
+        if (n == 0) continue;
+        influence(&t, f.x, L, 0);
+        for (i = 0; i < n; i++) v[i] = i == t.i01 ? f.v_t : f.v_m;
+        for (i = 0; i < n; i++) for (j = 0; j < n; j++) dv[i * n + j] = t.d[i * n + j] * v[j];
+        for (i = 0; i < n * n; i++) S[i] = L[i] + (gam * h) * dv[i];
+        info = lu_factor(n, S, piv);
+        if (info) { snprintf(msg, len, "stage matrix of set %d is singular (pivot %d)", k, info); return -1; }
+        matvec(n, t.mnh, m->alpha + k * N_C, base);
+        matvec(n, t.d, tau + k * N_C, dtau);
+        for (i = 0; i < n; i++) w1[i] = base[i] + (gam * h) * dtau[i];
+        lu_solve(n, S, piv, w1);
+        matvec(n, dv, w1, f1);
+        for (i = 0; i < n; i++) f1[i] = dtau[i] - f1[i];
+        for (i = 0; i < n; i++) w2[i] = base[i] + ((1.0 - gam) * h) * f1[i] + (gam * h) * dtau[i];
+        lu_solve(n, S, piv, w2);
+        matvec(n, L, w2, lw);
+        matvec(n, t.mnh_inv, lw, next + k * N_C);
+        if (k == 0) { w01 = w2[I01]; memcpy(Lmid, L, sizeof(double) * N_C * N_C); memcpy(w_mid, w2, sizeof(w_mid)); }
+    }
+    new_lambda = MEAN_INFLOW_GAIN * w01;
+    if (mu != 0.0) {
+        double c = 0.0, w0, lam;
+        int it;
+        if (!m->have_row || m->steps % CONSISTENCY_REFRESH == 0) {
+            double dL[N_C * N_C], e0[N_C];
+            memcpy(S, Lmid, sizeof(double) * N_C * N_C);
+            if (lu_factor(N_C, S, piv)) { snprintf(msg, len, "influence matrix singular at X = %g", f.x); return -1; }
+            memset(e0, 0, sizeof(e0));
+            e0[I01] = 1.0;
+            lu_solve_transposed(N_C, S, piv, e0);
+            { SetTables t; set_tables(0, &t); influence(&t, f.x, dL, 1); }
+            for (j = 0; j < N_C; j++) {
+                double s = 0.0;
+                for (i = 0; i < N_C; i++) s += e0[i] * dL[i * N_C + j];
+                m->row[j] = s;
+            }
+            m->row_x = f.x;
+            m->have_row = 1;
+        }
+        for (i = 0; i < N_C; i++) c += m->row[i] * w_mid[i];
+        w0 = new_lambda / MEAN_INFLOW_GAIN;
+        lam = new_lambda;
+        for (it = 0; it < 2; it++) {
+            double x, dx, g;
+            skew_parameter(lam, mu, lf, &x, &dx);
+            g = lam - MEAN_INFLOW_GAIN * (w0 - (x - f.x) * c);
+            lam -= g / (1.0 + MEAN_INFLOW_GAIN * c * dx);
+        }
+        new_lambda = lam;
+    }
+    for (i = 0; i < N_ALL; i++) if (!isfinite(next[i])) { snprintf(msg, len, "the step produced non-finite states"); return -1; }
+    if (!isfinite(new_lambda)) { snprintf(msg, len, "the step produced a non-finite mean inflow"); return -1; }
+    memcpy(m->alpha, next, sizeof(next));
+    m->lambda_prev = m->lambda_m;
+    m->lambda_m = new_lambda;
+    m->has_prev = 1;
+    m->h_prev = h;
+    m->steps++;
+    m->clamp_count += f.clamped;
+    m->skew = f.skew; m->v_t = f.v_t; m->v_m = f.v_m;
+    return 0;
+}
+
+int model_step(ModelData *m, double dt, char *msg, int len)
+{
+    double tau[N_ALL], rotated[N_ALL];
+    Nondim d;
+    if (model_check_inputs(m, msg, len)) return -1;
+    d = nondimensional(m, m->beta);
+    if (d.beta != m->beta) {  /* the wind turned: express the states in the new wind frame */
+        rotate_states(m->alpha, rotated, d.beta - m->beta);
+        memcpy(m->alpha, rotated, sizeof(rotated));
+        m->beta = d.beta;
+    }
+    loads(&d, tau);
+    m->mu = d.mu; m->lambda_f = d.lambda_f;
+    if (core_step(m, tau, d.mu, d.lambda_f, m->rotor_speed * dt, msg, len)) return -1;
+    return 0;
+}
+
+void model_outputs(ModelData *m)
+{
+    double hub[N_ALL], y[4 * N_OUT], lam_scale = m->rotor_speed * m->radius;
+    double sin_chi = sin(m->skew), cb = cos(m->beta), sb = sin(m->beta), g0[N_C], g1[N_MAX];
+    int i, j;
+    rotate_states(m->alpha, hub, -m->beta);     /* wind frame -> hub frame (model orientation) */
+    /* Pitt-Peters coefficients in the rotor's own azimuth, hub-fixed (Model.pitt_peters_inflow) */
+    matvec(N_C, T_MNH_C, hub, g0);
+    m->lambda_0 = sqrt(3.0) * g0[I01];
+    m->lambda_1c = I12C >= 0 ? sqrt(7.5) * g0[I12C] : 0.0;
+    if (N_S > 0 && I12S >= 0) { matvec(N_S, T_MNH_S, hub + N_C, g1); m->lambda_1s = sqrt(7.5) * g1[I12S]; }
+    else m->lambda_1s = 0.0;
+    if (m->rotation_sense < 0) for (i = 0; i < N_S; i++) hub[N_C + i] = -hub[N_C + i];  /* mirror y */
+    for (i = 0; i < 4 * N_OUT; i++) {
+        double s = 0.0;
+        for (j = 0; j < N_ALL; j++) s += T_MAP[i * N_ALL + j] * hub[j];
+        y[i] = s;
+    }
+    for (i = 0; i < N_OUT; i++) {
+        /* blend weight from the point's wind-frame position (outputs.FieldMap.md_weight, THEORY 4.5) */
+        double xm = T_OUT_X[i], ym = m->rotation_sense * T_OUT_Y[i];
+        double xw = xm * cb + ym * sb, yw = -xm * sb + ym * cb, eta = T_OUT_ETA[i];
+        double rho_b2 = xw <= 0.0 ? yw * yw : xw * xw + yw * yw;
+        double d_b = fabs(yw) <= 1.0 ? 1.0 + eta * eta : 1.0 + eta * eta + BLEND_OUTBOARD * (yw * yw - 1.0);
+        double b = BLEND_GAIN * (1.0 - rho_b2 * sin_chi / d_b), hh = fmax(eta - BLEND_EPS, 0.0);
+        double bh = fmax(b, 0.0) * hh, wmd = bh / (1.0 + bh);
+        double lam = y[i] + wmd * (y[N_OUT + i] - y[i]);
+        if (i < N_GRID) m->disk_w[i] = lam * lam_scale;
+        else {
+            int p = i - N_GRID;
+            m->probe_uvw[3 * p] = y[2 * N_OUT + i] * lam_scale;
+            m->probe_uvw[3 * p + 1] = y[3 * N_OUT + i] * lam_scale;
+            m->probe_uvw[3 * p + 2] = lam * lam_scale;
+        }
+    }
+}

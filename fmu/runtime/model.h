@@ -1,0 +1,40 @@
+/* rotor-inflow FMU: the finite-state inflow model in C (no FMI here; the FMI glue is in fmi2.c / fmi3.c).
+ *
+ * The same equations and scheme as the numpy core (inflow_core.model, stepper, outputs; THEORY 2.6, 4.4, 12):
+ * NH states per set, SDIRK2 in W = L^-1 M_NH alpha, midpoint-extrapolated mean inflow, consistency correction.
+ * Sizes and tables come from the generated config.h and model_data.c.  All state lives in ModelInstance. */
+#ifndef ROTOR_INFLOW_MODEL_H
+#define ROTOR_INFLOW_MODEL_H
+
+#include "config.h"
+
+typedef struct {
+    /* inputs (SI, hub frame: x nose, y right, z down the shaft) */
+    double rotor_speed, air_density, freestream[3], thrust, roll_moment, pitch_moment;
+    /* parameters */
+    double radius, rotation_sense;
+    /* states (wind frame of THEORY, model orientation) */
+    double alpha[N_C + N_S];
+    double lambda_m, lambda_prev, h_prev;
+    int has_prev;
+    double row[N_C], row_x;
+    int have_row;
+    double beta;           /* wind azimuth of the states [rad] */
+    long steps;
+    long clamp_count;
+    /* last evaluation */
+    double skew, v_t, v_m, mu, lambda_f;
+    /* outputs */
+    double lambda_0, lambda_1c, lambda_1s;
+    double disk_w[N_GRID];
+    double probe_uvw[3 * N_PROBE];
+} ModelData;
+
+/* returns 0 on success, or a negative code; msg gets a message naming the value */
+int model_check_inputs(const ModelData *m, char *msg, int len);
+int model_initialize(ModelData *m, char *msg, int len);   /* steady state of the current inputs */
+int model_step(ModelData *m, double dt, char *msg, int len);
+void model_outputs(ModelData *m);
+void model_reset(ModelData *m);
+
+#endif
