@@ -176,7 +176,15 @@ class FieldMap:
 
     def md_weight(self, skew_rad: float) -> np.ndarray:
         """Weight of the MD field in the blend, b h/(1 + b h), per point (THEORY 4.5)."""
-        b = BLEND_GAIN * (1.0 - self._rho_b2 * math.sin(skew_rad) / self._d_b)
+        return self.md_weight_at(self.points[:, 0], self.points[:, 1], skew_rad)
+
+    def md_weight_at(self, x_wind, y_wind, skew_rad: float) -> np.ndarray:
+        """The blend weight with the points' in-plane coordinates in the wind frame given (x upstream): for maps
+        built in a hub frame while the wind direction changes (the FMU)."""
+        x, y, eta = np.asarray(x_wind), np.asarray(y_wind), self.eta
+        rho_b2 = np.where(x <= 0.0, y * y, x * x + y * y)
+        d_b = np.where(np.abs(y) <= 1.0, 1.0 + eta**2, 1.0 + eta**2 + BLEND_OUTBOARD * (y * y - 1.0))
+        b = BLEND_GAIN * (1.0 - rho_b2 * math.sin(skew_rad) / d_b)
         bh = np.maximum(b, 0.0) * self._h
         return bh / (1.0 + bh)
 

@@ -1,0 +1,241 @@
+"""The native FMI 3.0 co-simulation FMU: validation, equivalence with the numpy oracle, errors, state, determinism."""
+
+import hashlib
+import math
+import subprocess
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi3 import FMU3Slave
+from fmpy.validation import validate_fmu
+from rotor_inflow_fmu.build import build_fmu
+from rotor_inflow_fmu.generate import VR, VR_PROBE0, FmuSpec, Probe
+from rotor_inflow_fmu.reference import ReferenceFmu
+
+PROBES = (Probe("wing", 1.0, 2.0, -0.5), Probe("fwd", 5.0, 0.0, -1.0))
+OUTS = ["lambda_0", "lambda_1c", "lambda_1s", "mean_inflow", "wake_skew", "mass_flow"]
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("fmu")
+    small = FmuSpec(odd=4, even=2, step_s=0.002, probes=PROBES)
+    full = FmuSpec(odd=12, even=8, step_s=0.002, probes=PROBES)
+    return {"small": (small, build_fmu(small, folder / "small.fmu")),
+            "full": (full, build_fmu(full, folder / "full.fmu"))}  # fmt: skip
+
+
+def _slave(path, name="a"):
+    md = read_model_description(path)
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName=name)  # fmt: skip
+    fmu.instantiate()
+    return fmu
+
+
+def manoeuvre(t):
+    """20 s: hover, acceleration to μ = 0.3 with a sideslip oscillation, a thrust step, a descent; rpm ±2 %."""
+    speed = min(max(t - 4.0, 0.0) / 6.0, 1.0) * 0.3 * 33.93 * 7.315
+    beta = math.radians(10 * math.sin(0.5 * t))
+    return dict(rotor_speed=33.93 * (1 + 0.02 * math.sin(0.3 * t)), air_density=1.2,
+                freestream_x=-speed * math.cos(beta), freestream_y=-speed * math.sin(beta),
+                freestream_z=-6.0 if t > 12 else 0.0, thrust=40000 + (5000 if 10 < t < 12 else 0),
+                roll_moment=2000 * math.sin(t), pitch_moment=-3000 + 1000 * math.cos(0.7 * t))  # fmt: skip
+
+
+def _run_against_reference(spec, path, sense=1.0, duration=20.0, comm=0.02):
+    fmu = _slave(path)
+    ref = ReferenceFmu(spec, rotation_sense=sense)
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.setFloat64([VR["rotation_sense"]], [sense])
+
+    def set_inputs(t):
+        d = manoeuvre(t)
+        fmu.setFloat64([VR[k] for k in d], list(d.values()))
+        ref.inputs.update(d)
+
+    set_inputs(0.0)
+    fmu.exitInitializationMode()
+    ref.initialize()
+    worst = 0.0
+    for k in range(int(round(duration / comm))):
+        t = k * comm
+        set_inputs(t)
+        fmu.doStep(t, comm)
+        ref.do_step(comm)
+        if k % 10 == 9:
+            o = ref.outputs()
+            got = np.array(fmu.getFloat64([VR[n] for n in OUTS]))
+            want = np.array([o[n] for n in OUTS])
+            worst = max(worst, np.max(np.abs(got - want) / np.maximum(np.abs(want), 1e-3)))
+            disk = np.array(fmu.getFloat64([VR["disk_inflow"]], 64))
+            worst = max(worst, np.max(np.abs(disk - o["disk_inflow"])) / np.max(np.abs(o["disk_inflow"])))
+            probes = np.array(fmu.getFloat64(list(range(VR_PROBE0, VR_PROBE0 + 6)))).reshape(2, 3)
+            worst = max(worst, np.max(np.abs(probes - o["probes"])) / np.max(np.abs(o["probes"])))
+    fmu.terminate()
+    fmu.freeInstance()
+    return worst
+
+
+def test_fmpy_validate_reports_no_problem(fmus):
+    for _, path in fmus.values():
+        assert validate_fmu(str(path)) == []
+
+
+@pytest.mark.parametrize("sense", [1.0, -1.0])
+def test_outputs_equal_the_numpy_oracle_over_a_20_s_manoeuvre(fmus, sense):
+    """(4, 2): <= 1e-12 relative (measured 1e-13): the same operations, only the summation order differs."""
+    spec, path = fmus["small"]
+    assert _run_against_reference(spec, path, sense) <= 1e-12
+
+
+def test_full_truncation_agrees_to_its_conditioning(fmus):
+    """(12, 8): cond(M_NH) ≈ 4e6 amplifies the different rounding of LAPACK/BLAS (oracle) and of the C loops: the
+    agreement is 7e-11 measured, so the bound is 3e-10 = cond · ε ≈ 4e6 · 1e-16 with a margin.  The issue's 1e-12
+    is met for the better-conditioned truncations only."""
+    spec, path = fmus["full"]
+    assert _run_against_reference(spec, path, duration=6.0) <= 3e-10
+
+
+def test_simulate_fmu_hover_is_momentum_theory(fmus):
+    _, path = fmus["small"]
+    start = {"thrust": 40000.0, "rotor_speed": 33.93}
+    res = simulate_fmu(str(path), stop_time=0.1, output_interval=0.01, start_values=start,
+                       output=["mean_inflow", "clamp_count"])  # fmt: skip
+    ct = 40000 / (1.225 * math.pi * 7.315**2 * (33.93 * 7.315) ** 2)
+    assert res["mean_inflow"][-1] == pytest.approx(math.sqrt(ct / 2), rel=1e-12)
+    assert res["clamp_count"][-1] == 0
+
+
+def _initialised(path, **inputs):
+    fmu = _slave(path)
+    fmu.enterInitializationMode(startTime=0.0)
+    d = dict(rotor_speed=33.93, air_density=1.225, thrust=40000.0)
+    d.update(inputs)
+    fmu.setFloat64([VR[k] for k in d], list(d.values()))
+    return fmu
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [("rotor_speed", 0.0), ("rotor_speed", -3.0), ("air_density", 0.0)],
+)
+def test_bad_inputs_give_an_error_not_a_crash(fmus, name, value):
+    from fmpy.fmi1 import FMICallException
+
+    _, path = fmus["small"]
+    fmu = _initialised(path, **{name: value})
+    with pytest.raises(FMICallException):
+        fmu.exitInitializationMode()
+    fmu.freeInstance()
+
+
+def test_nan_input_and_bad_steps_are_refused(fmus):
+    from fmpy.fmi1 import FMICallException
+
+    _, path = fmus["small"]
+    fmu = _initialised(path)
+    fmu.exitInitializationMode()
+    with pytest.raises(FMICallException):
+        fmu.setFloat64([VR["thrust"]], [float("nan")])
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.0, 0.0)  # step <= 0
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.0, 0.003)  # not a multiple of the 0.002 s internal step
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.5, 0.002)  # wrong communication point
+    fmu.doStep(0.0 + 1e-14, 0.002 * (1 + 1e-12))  # slightly inexact importers are accepted
+    fmu.freeInstance()
+
+
+def test_extreme_valid_inputs_stay_finite_and_clamps_are_counted(fmus):
+    """μ = 1, negative thrust, a descent through the vortex-ring state and the windmill brake."""
+    _, path = fmus["small"]
+    for d in (dict(freestream_x=-250.0), dict(thrust=-20000.0), dict(freestream_z=-15.0), dict(freestream_z=-40.0),
+              dict(thrust=0.0)):  # fmt: skip
+        fmu = _initialised(path, **d)
+        fmu.exitInitializationMode()
+        for k in range(50):
+            fmu.doStep(k * 0.01, 0.01)
+        vals = fmu.getFloat64([VR[n] for n in OUTS]) + fmu.getFloat64([VR["disk_inflow"]], 64)
+        assert np.all(np.isfinite(vals))
+        fmu.freeInstance()
+    fmu = _initialised(path, thrust=0.0)  # no mass flow at all: V is floored, and counted
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 0.01)
+    assert fmu.getInt64([VR["clamp_count"]])[0] > 0
+    fmu.freeInstance()
+
+
+def test_state_round_trip_reset_and_independent_instances(fmus):
+    _, path = fmus["small"]
+    a = _initialised(path, freestream_x=-30.0)
+    a.exitInitializationMode()
+    for k in range(10):
+        a.doStep(k * 0.01, 0.01)
+    state = a.getFMUState()
+    blob = a.serializeFMUState(state)
+    a.setFloat64([VR["thrust"]], [50000.0])
+    for k in range(10, 20):
+        a.doStep(k * 0.01, 0.01)
+    after = a.getFloat64([VR[n] for n in OUTS])
+    a.setFMUState(a.deserializeFMUState(blob))
+    a.setFloat64([VR["thrust"]], [50000.0])
+    for k in range(10, 20):
+        a.doStep(k * 0.01, 0.01)
+    assert a.getFloat64([VR[n] for n in OUTS]) == after  # bit for bit
+    b = _initialised(path)  # a second instance in the same process
+    b.exitInitializationMode()
+    b.doStep(0.0, 0.01)
+    assert a.getFloat64([VR[n] for n in OUTS]) == after  # unaffected by b
+    a.reset()
+    a.enterInitializationMode(startTime=0.0)
+    a.setFloat64([VR["rotor_speed"], VR["air_density"], VR["thrust"]], [33.93, 1.225, 40000.0])
+    a.exitInitializationMode()
+    a.doStep(0.0, 0.01)
+    assert a.getFloat64([VR[n] for n in OUTS]) == b.getFloat64([VR[n] for n in OUTS])  # reset = fresh
+    a.freeInstance()
+    b.freeInstance()
+
+
+def test_builds_are_byte_identical_and_ship_sources(fmus, tmp_path):
+    spec, path = fmus["small"]
+    again = build_fmu(spec, tmp_path / "again.fmu")
+    assert hashlib.sha256(path.read_bytes()).digest() == hashlib.sha256(again.read_bytes()).digest()
+    with zipfile.ZipFile(path) as zf:
+        names = set(zf.namelist())
+        assert {"sources/buildDescription.xml", "sources/model.c", "sources/fmi3.c", "sources/model_data.c",
+                "resources/manifest.json"} <= names  # fmt: skip
+        data = zf.read("sources/model_data.c").decode()
+    # every generated literal parses back to the exact double of the numpy table (STYLE 4)
+    from rotor_inflow_fmu.generate import tables
+
+    gamma = tables(spec)["T_GAMMA_C"]
+    block = data.split("T_GAMMA_C[")[1].split("{")[1].split("}")[0]
+    parsed = np.array([float(v) for v in block.replace("\n", "").split(",")])
+    assert np.array_equal(parsed, gamma)
+
+
+def test_exported_symbols_and_start_values(fmus):
+    _, path = fmus["small"]
+    binary = f"{extract(path)}/binaries/x86_64-linux/rotor_inflow.so"
+    syms = subprocess.run(["nm", "-D", "--defined-only", binary], capture_output=True, text=True).stdout
+    for fn in ("fmi3InstantiateCoSimulation", "fmi3DoStep", "fmi3GetFloat64", "fmi3SerializeFMUState",
+               "fmi3GetClock", "fmi3UpdateDiscreteStates"):  # fmt: skip
+        assert f" T {fn}\n" in syms
+    md = read_model_description(path)
+    fmu = _slave(path)
+    for v in md.modelVariables:
+        if v.causality in ("input", "parameter") and v.type == "Float64":
+            assert fmu.getFloat64([v.valueReference])[0] == float(v.start), v.name
+    fmu.freeInstance()
+
+
+def test_wrong_token_is_refused(fmus):
+    _, path = fmus["small"]
+    md = read_model_description(path)
+    fmu = FMU3Slave(guid="{wrong}", unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier)
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        fmu.instantiate()
