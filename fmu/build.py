@@ -12,12 +12,14 @@ from pathlib import Path
 
 from inflow_core.errors import InflowError
 
-from .generate import FmuSpec, render_model_description, write_sources
+from .generate import FmuSpec, render_model_description, render_model_description_fmi2, write_sources
 
 MODEL_IDENTIFIER = "rotor_inflow"
 CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-fvisibility=default"]
-RUNTIME = ("model.h", "model.c", "fmi3.c")
-FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
+RUNTIME = {3: ("model.h", "model.c", "fmi3.c"), 2: ("model.h", "model.c", "fmi2.c")}
+HEADERS = {3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
+           2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")}  # fmt: skip
+PLATFORM_DIR = {3: "x86_64-linux", 2: "linux64"}
 _ZIP_TIME = (2020, 1, 1, 0, 0, 0)  # fixed timestamps: the same spec gives a byte-identical FMU
 
 
@@ -37,28 +39,34 @@ def runtime_dir() -> Path:
 
 
 def build_fmu(spec: FmuSpec, out: Path, fmi: int = 3, cc: str = "gcc", extra_cflags: tuple[str, ...] = ()) -> Path:
-    if fmi != 3:
-        raise InflowError(f"--fmi {fmi}: this version builds FMI 3.0 only (FMI 2.0 is planned)")
+    """Generate, compile (-Wall -Wextra -Werror) and package; the same spec gives a byte-identical FMU."""
+    if fmi not in (2, 3):
+        raise InflowError(f"--fmi {fmi} is not supported; allowed: 2, 3")
     out = Path(out)
     with tempfile.TemporaryDirectory(prefix="rotor_inflow_fmu_") as tmp:
         src = Path(tmp) / "sources"
         src.mkdir()
-        for name in RUNTIME:
+        for name in RUNTIME[fmi]:
             shutil.copy(runtime_dir() / name, src / name)
-        for name in FMI3_HEADERS:
+        for name in HEADERS[fmi]:
             shutil.copy(fmi_headers_dir() / name, src / name)
-        write_sources(spec, src, (src / "fmi3FunctionTypes.h").read_text())
+        write_sources(spec, src, (src / "fmi3FunctionTypes.h").read_text() if fmi == 3 else None)
         c_files = sorted(p.name for p in src.glob("*.c"))
-        (src / "buildDescription.xml").write_text(_build_description(c_files))
+        if fmi == 3:
+            (src / "buildDescription.xml").write_text(_build_description(c_files))
+            description = render_model_description(spec, MODEL_IDENTIFIER)
+        else:
+            description = render_model_description_fmi2(spec, c_files, MODEL_IDENTIFIER)
         binary = Path(tmp) / f"{MODEL_IDENTIFIER}.so"
         cmd = [cc, *CFLAGS, *extra_cflags, "-shared", "-o", str(binary), *(str(src / f) for f in c_files), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True, cwd=src)
         if proc.returncode != 0:
             raise FmuBuildError(f"compiling the FMU failed:\n{proc.stderr}")
+        manifest = {**spec.manifest(), "fmi": fmi}
         entries = {
-            "modelDescription.xml": render_model_description(spec, MODEL_IDENTIFIER).encode(),
-            f"binaries/x86_64-linux/{MODEL_IDENTIFIER}.so": binary.read_bytes(),
-            "resources/manifest.json": json.dumps(spec.manifest(), indent=1, sort_keys=True).encode(),
+            "modelDescription.xml": description.encode(),
+            f"binaries/{PLATFORM_DIR[fmi]}/{MODEL_IDENTIFIER}.so": binary.read_bytes(),
+            "resources/manifest.json": json.dumps(manifest, indent=1, sort_keys=True).encode(),
         }
         for p in sorted(src.iterdir()):
             entries[f"sources/{p.name}"] = p.read_bytes()

@@ -278,16 +278,87 @@ def render_unsupported_fmi3(function_types_h: str) -> str:
     return "\n".join(out) + "\n"
 
 
-def write_sources(spec: FmuSpec, folder: Path, function_types_h: str) -> list[Path]:
+def write_sources(spec: FmuSpec, folder: Path, function_types_h: str | None) -> list[Path]:
+    """config.h and model_data.c, and for FMI 3 (``function_types_h`` given) the unsupported-function stubs."""
     folder.mkdir(parents=True, exist_ok=True)
-    files = {
-        "config.h": render_config_h(spec),
-        "model_data.c": render_model_data_c(spec),
-        "fmi3_unsupported.c": render_unsupported_fmi3(function_types_h),
-    }
+    files = {"config.h": render_config_h(spec), "model_data.c": render_model_data_c(spec)}
+    if function_types_h is not None:
+        files["fmi3_unsupported.c"] = render_unsupported_fmi3(function_types_h)
     paths = []
     for name, text in files.items():
         p = folder / name
         p.write_text(text)
         paths.append(p)
     return paths
+
+
+def render_model_description_fmi2(spec: FmuSpec, source_files: list[str], model_identifier: str = "rotor_inflow"):
+    """FMI 2.0 modelDescription.xml: the same variables, arrays as scalars (disk_inflow_<i>)."""
+    n_grid = spec.grid_radii * spec.grid_azimuths
+    if VR["disk_inflow"] + n_grid > VR_PROBE0:
+        raise InflowConfigError(f"the FMI 2 disk grid has {n_grid} points; at most {VR_PROBE0 - VR['disk_inflow']}")
+    rows: list[tuple[str, str]] = []  # (name, xml) in ScalarVariable order
+
+    def real(name, vr, causality, variability, unit="", start=None, desc="", initial=None):
+        attrs = f' unit="{unit}"' if unit else ""
+        attrs += f' start="{_c_literal(start)}"' if start is not None else ""
+        ini = f' initial="{initial}"' if initial else ""
+        rows.append((name, f'    <ScalarVariable name="{name}" valueReference="{vr}" causality="{causality}" '
+                           f'variability="{variability}"{ini} description="{escape(desc)}"><Real{attrs}/>'
+                           "</ScalarVariable>"))  # fmt: skip
+
+    real("time", 0, "independent", "continuous", "s", desc="simulation time")
+    starts = {"rotor_speed": spec.default_rotor_speed, "air_density": 1.225}
+    units = {"rotor_speed": "rad/s", "air_density": "kg/m3", "thrust": "N", "roll_moment": "N.m", "pitch_moment": "N.m"}
+    for name in ("rotor_speed", "air_density", "freestream_x", "freestream_y", "freestream_z", "thrust",
+                 "roll_moment", "pitch_moment"):  # fmt: skip
+        real(name, VR[name], "input", "continuous", units.get(name, "m/s"), starts.get(name, 0.0), name)
+    real("radius", VR["radius"], "parameter", "fixed", "m", spec.radius_m, "rotor radius R (probe maps made for it)",
+         "exact")  # fmt: skip
+    real("rotation_sense", VR["rotation_sense"], "parameter", "fixed", "", 1.0, "+1 CCW seen from above, -1 CW",
+         "exact")  # fmt: skip
+    outputs = []
+    for name, unit in (("lambda_0", ""), ("lambda_1c", ""), ("lambda_1s", ""), ("mean_inflow", ""),
+                       ("wake_skew", "rad"), ("mass_flow", "")):  # fmt: skip
+        real(name, VR[name], "output", "continuous", unit, desc=name)
+        outputs.append(len(rows))
+    rows.append(("clamp_count", f'    <ScalarVariable name="clamp_count" valueReference="{VR["clamp_count"]}" '
+                                'causality="output" variability="discrete" description="uses of the mass-flow floor">'
+                                "<Integer/></ScalarVariable>"))  # fmt: skip
+    outputs.append(len(rows))
+    for i in range(n_grid):
+        real(f"disk_inflow_{i}", VR["disk_inflow"] + i, "output", "continuous", "m/s",
+             desc=f"induced velocity (down) at disk grid point {i}")  # fmt: skip
+        outputs.append(len(rows))
+    for i, p in enumerate(spec.probes):
+        for j, comp in enumerate("uvw"):
+            real(f"{p.name}_{comp}", VR_PROBE0 + 3 * i + j, "output", "continuous", "m/s",
+                 desc=f"induced velocity {comp} at probe {p.name}, hub frame")  # fmt: skip
+            outputs.append(len(rows))
+    sources = "\n".join(f'      <File name="{f}"/>' for f in source_files)
+    unknowns = "\n".join(f'      <Unknown index="{k}"/>' for k in outputs)
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="rotor_inflow" guid="{spec.token()}"
+  description="Finite-state nonlinear inflow (Huang-Peters), ({spec.odd}, {spec.even}); fixed internal step {spec.step_s} s"
+  generationTool="rotor-inflow" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="{model_identifier}" canHandleVariableCommunicationStepSize="true"
+    canGetAndSetFMUstate="true" canSerializeFMUstate="true" canBeInstantiatedOnlyOncePerProcess="false">
+    <SourceFiles>
+{sources}
+    </SourceFiles>
+  </CoSimulation>
+{_unit_xml()}
+  <DefaultExperiment startTime="0.0" stepSize="{_c_literal(spec.step_s)}"/>
+  <ModelVariables>
+{chr(10).join(x for _, x in rows)}
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+{unknowns}
+    </Outputs>
+    <InitialUnknowns>
+{unknowns}
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
+"""

@@ -239,3 +239,52 @@ def test_wrong_token_is_refused(fmus):
     fmu = FMU3Slave(guid="{wrong}", unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier)
     with pytest.raises(Exception, match="Failed to instantiate"):
         fmu.instantiate()
+
+
+def _fmi2_slave(path):
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(path)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="b")  # fmt: skip
+    fmu.instantiate()
+    return fmu
+
+
+def test_fmi2_validates_and_equals_fmi3_bit_for_bit(fmus, tmp_path):
+    """FMI 2.0 co-simulation from the same model code: fmpy validate is clean and every output of a 4 s manoeuvre
+    is identical to the FMI 3.0 FMU's (the disk grid as scalars disk_inflow_<i>)."""
+    spec, path3 = fmus["small"]
+    path2 = build_fmu(spec, tmp_path / "small2.fmu", fmi=2)
+    assert validate_fmu(str(path2)) == []
+    f2, f3 = _fmi2_slave(path2), _slave(path3)
+    f2.setupExperiment(startTime=0.0)
+    f2.enterInitializationMode()
+    f3.enterInitializationMode(startTime=0.0)
+    d = manoeuvre(0.0)
+    f2.setReal([VR[k] for k in d], list(d.values()))
+    f3.setFloat64([VR[k] for k in d], list(d.values()))
+    f2.exitInitializationMode()
+    f3.exitInitializationMode()
+    grid2 = [VR["disk_inflow"] + i for i in range(64)]
+    for k in range(200):
+        t = k * 0.02
+        d = manoeuvre(t)
+        f2.setReal([VR[n] for n in d], list(d.values()))
+        f3.setFloat64([VR[n] for n in d], list(d.values()))
+        f2.doStep(t, 0.02)
+        f3.doStep(t, 0.02)
+        assert f2.getReal([VR[n] for n in OUTS]) == f3.getFloat64([VR[n] for n in OUTS])
+        assert f2.getReal(grid2) == f3.getFloat64([VR["disk_inflow"]], 64)
+        assert f2.getReal(list(range(VR_PROBE0, VR_PROBE0 + 6))) == f3.getFloat64(list(range(VR_PROBE0, VR_PROBE0 + 6)))
+    assert f2.getInteger([VR["clamp_count"]]) == [0]
+    state = f2.getFMUstate()
+    blob = f2.serializeFMUstate(state)
+    before = f2.getReal([VR[n] for n in OUTS])
+    f2.doStep(4.0, 0.02)
+    f2.setFMUstate(f2.deSerializeFMUstate(blob))
+    assert f2.getReal([VR[n] for n in OUTS]) == before
+    f2.terminate()
+    f2.freeInstance()
+    f3.terminate()
+    f3.freeInstance()

@@ -214,35 +214,6 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
 }
 
 /* ---- variables ------------------------------------------------------------------------------------------ */
-static double *float_ref(Instance *c, fmi3ValueReference vr, size_t *count, int *writable)
-{
-    ModelData *m = &c->m;
-    *count = 1;
-    *writable = 0;
-    switch (vr) {
-    case VR_ROTOR_SPEED: *writable = 1; return &m->rotor_speed;
-    case VR_AIR_DENSITY: *writable = 1; return &m->air_density;
-    case VR_FREESTREAM_X: *writable = 1; return &m->freestream[0];
-    case VR_FREESTREAM_Y: *writable = 1; return &m->freestream[1];
-    case VR_FREESTREAM_Z: *writable = 1; return &m->freestream[2];
-    case VR_THRUST: *writable = 1; return &m->thrust;
-    case VR_ROLL_MOMENT: *writable = 1; return &m->roll_moment;
-    case VR_PITCH_MOMENT: *writable = 1; return &m->pitch_moment;
-    case VR_RADIUS: *writable = 2; return &m->radius;
-    case VR_ROTATION_SENSE: *writable = 2; return &m->rotation_sense;
-    case VR_LAMBDA_0: return &m->lambda_0;
-    case VR_LAMBDA_1C: return &m->lambda_1c;
-    case VR_LAMBDA_1S: return &m->lambda_1s;
-    case VR_MEAN_INFLOW: return &m->lambda_m;
-    case VR_WAKE_SKEW: return &m->skew;
-    case VR_MASS_FLOW: return &m->v_m;
-    case VR_DISK_INFLOW: *count = N_GRID; return m->disk_w;
-    default: break;
-    }
-    if (vr >= VR_PROBE0 && vr < VR_PROBE0 + 3 * N_PROBE) return &m->probe_uvw[vr - VR_PROBE0];
-    return NULL;
-}
-
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, fmi3Float64 values[], size_t nValues)
 {
@@ -258,7 +229,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
             values[k++] = current_time(c);
             continue;
         }
-        p = float_ref(c, valueReferences[i], &count, &w);
+        p = model_variable(&c->m, valueReferences[i], 0, &count, &w);
         if (!p) { logf3(c, fmi3Error, "unknown Float64 value reference %u", valueReferences[i]); return fmi3Error; }
         if (k + count > nValues) { logf3(c, fmi3Error, "values array too short (%zu)", nValues); return fmi3Error; }
         for (j = 0; j < count; j++) values[k++] = p[j];
@@ -275,7 +246,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
     for (i = 0; i < nValueReferences; i++) {
         size_t count;
         int w;
-        double *p = float_ref(c, valueReferences[i], &count, &w);
+        double *p = model_variable(&c->m, valueReferences[i], 0, &count, &w);
         if (!p || !w) { logf3(c, fmi3Error, "value reference %u cannot be set", valueReferences[i]); return fmi3Error; }
         if (w == 2 && c->phase != ST_INSTANTIATED && c->phase != ST_INITIALIZATION) {
             logf3(c, fmi3Error, "parameter %u is fixed after initialisation", valueReferences[i]);

@@ -427,3 +427,32 @@ void model_outputs(ModelData *m)
         }
     }
 }
+
+double *model_variable(ModelData *m, unsigned vr, int scalar_arrays, size_t *count, int *writable)
+{
+    *count = 1;
+    *writable = 0;
+    switch (vr) {
+    case VR_ROTOR_SPEED: *writable = 1; return &m->rotor_speed;
+    case VR_AIR_DENSITY: *writable = 1; return &m->air_density;
+    case VR_FREESTREAM_X: *writable = 1; return &m->freestream[0];
+    case VR_FREESTREAM_Y: *writable = 1; return &m->freestream[1];
+    case VR_FREESTREAM_Z: *writable = 1; return &m->freestream[2];
+    case VR_THRUST: *writable = 1; return &m->thrust;
+    case VR_ROLL_MOMENT: *writable = 1; return &m->roll_moment;
+    case VR_PITCH_MOMENT: *writable = 1; return &m->pitch_moment;
+    case VR_RADIUS: *writable = 2; return &m->radius;
+    case VR_ROTATION_SENSE: *writable = 2; return &m->rotation_sense;
+    case VR_LAMBDA_0: return &m->lambda_0;
+    case VR_LAMBDA_1C: return &m->lambda_1c;
+    case VR_LAMBDA_1S: return &m->lambda_1s;
+    case VR_MEAN_INFLOW: return &m->lambda_m;
+    case VR_WAKE_SKEW: return &m->skew;
+    case VR_MASS_FLOW: return &m->v_m;
+    default: break;
+    }
+    if (!scalar_arrays && vr == VR_DISK_INFLOW) { *count = N_GRID; return m->disk_w; }
+    if (scalar_arrays && vr >= VR_DISK_INFLOW && vr < VR_DISK_INFLOW + N_GRID) return &m->disk_w[vr - VR_DISK_INFLOW];
+    if (vr >= VR_PROBE0 && vr < VR_PROBE0 + 3 * N_PROBE) return &m->probe_uvw[vr - VR_PROBE0];
+    return NULL;
+}

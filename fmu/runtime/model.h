@@ -6,6 +6,8 @@
 #ifndef ROTOR_INFLOW_MODEL_H
 #define ROTOR_INFLOW_MODEL_H
 
+#include <stddef.h>
+
 #include "config.h"
 
 typedef struct {
@@ -36,5 +38,8 @@ int model_initialize(ModelData *m, char *msg, int len);   /* steady state of the
 int model_step(ModelData *m, double dt, char *msg, int len);
 void model_outputs(ModelData *m);
 void model_reset(ModelData *m);
+/* the Float64 variable behind a value reference (not time): count of values, writable 0 (output), 1 (input),
+ * 2 (parameter); scalar_arrays: the disk grid as scalars VR_DISK_INFLOW + i (FMI 2) or one array (FMI 3) */
+double *model_variable(ModelData *m, unsigned vr, int scalar_arrays, size_t *count, int *writable);
 
 #endif
