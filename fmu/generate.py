@@ -339,7 +339,7 @@ def render_model_description_fmi2(spec: FmuSpec, source_files: list[str], model_
     unknowns = "\n".join(f'      <Unknown index="{k}"/>' for k in outputs)
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="rotor_inflow" guid="{spec.token()}"
-  description="Finite-state nonlinear inflow (Huang-Peters), ({spec.odd}, {spec.even}); fixed internal step {spec.step_s} s"
+  description="Finite-state inflow (Huang-Peters), ({spec.odd}, {spec.even}); fixed internal step {spec.step_s} s"
   generationTool="rotor-inflow" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="{model_identifier}" canHandleVariableCommunicationStepSize="true"
     canGetAndSetFMUstate="true" canSerializeFMUstate="true" canBeInstantiatedOnlyOncePerProcess="false">
