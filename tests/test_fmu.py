@@ -288,3 +288,75 @@ def test_fmi2_validates_and_equals_fmi3_bit_for_bit(fmus, tmp_path):
     f2.freeInstance()
     f3.terminate()
     f3.freeInstance()
+
+
+def _host(tmp_path, sanitize=False):
+    from rotor_inflow_fmu.build import fmi_headers_dir
+
+    exe = tmp_path / ("host3_asan" if sanitize else "host3")
+    flags = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g"] if sanitize else ["-O2"]
+    src = str(__import__("pathlib").Path(__file__).parent / "c_host" / "host3.c")
+    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-D_POSIX_C_SOURCE=200809L", *flags,
+                    f"-I{fmi_headers_dir()}", "-o", str(exe), src, "-ldl", "-lm"], check=True)  # fmt: skip
+    return exe
+
+
+def _fmpy_series(path, n_steps, h):
+    """The host's manoeuvre through fmpy's low-level API: outputs per communication point."""
+    fmu = _slave(path)
+    fmu.enterInitializationMode(startTime=0.0)
+    rows = []
+    for k in range(n_steps + 1):
+        t = k * h
+        speed = min(max(t - 1.0, 0.0) / 2.0, 1.0) * 0.3 * 33.93 * 7.315
+        beta = 10.0 * math.pi / 180.0 * math.sin(0.5 * t)
+        vals = [33.93 * (1 + 0.02 * math.sin(0.3 * t)), 1.2, -speed * math.cos(beta), -speed * math.sin(beta),
+                -6.0 if t > 3 else 0.0, 40000.0 + (5000.0 if 2.5 < t < 3.0 else 0.0), 2000 * math.sin(t),
+                -3000 + 1000 * math.cos(0.7 * t)]  # fmt: skip
+        fmu.setFloat64(list(range(1, 9)), vals)
+        if k == 0:
+            fmu.exitInitializationMode()
+            continue
+        fmu.doStep((k - 1) * h, h)
+        rows.append(fmu.getFloat64([VR[n] for n in OUTS]))
+    fmu.freeInstance()
+    return rows
+
+
+def test_c_host_without_python_is_bit_identical_to_fmpy(fmus, tmp_path):
+    spec, path = fmus["small"]
+    exe = _host(tmp_path)
+    binary = f"{extract(path)}/binaries/x86_64-linux/rotor_inflow.so"
+    out = subprocess.run([str(exe), binary, spec.token(), "200", "0.02"], capture_output=True, text=True, check=True)
+    host_rows = [[float(v) for v in line.split()] for line in out.stdout.splitlines()]
+    assert host_rows == _fmpy_series(path, 200, 0.02)
+
+
+def test_sanitizer_build_runs_clean(fmus, tmp_path):
+    """AddressSanitizer + UBSan build of the FMU driven by a sanitized C host through the manoeuvre: no report."""
+    spec, _ = fmus["small"]
+    path = build_fmu(spec, tmp_path / "asan.fmu", extra_cflags=("-fsanitize=address,undefined",
+                                                                 "-fno-omit-frame-pointer", "-g"))  # fmt: skip
+    exe = _host(tmp_path, sanitize=True)
+    binary = f"{extract(path)}/binaries/x86_64-linux/rotor_inflow.so"
+    env = {"ASAN_OPTIONS": "detect_leaks=1:halt_on_error=1", "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1",
+           "PATH": "/usr/bin:/bin"}  # fmt: skip
+    proc = subprocess.run([str(exe), binary, spec.token(), "300", "0.02"], capture_output=True, text=True, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "runtime error" not in proc.stderr and "AddressSanitizer" not in proc.stderr
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_fmpy_compile_rebuilds_from_the_shipped_sources(fmus, tmp_path, fmi):
+    """The FMU ships its sources (FMI 3 buildDescription.xml, FMI 2 SourceFiles): `fmpy compile` rebuilds the
+    binary, and the rebuilt FMU reproduces hover momentum theory (compiler flags may change the last bits only)."""
+    import sys
+
+    spec, _ = fmus["small"]
+    path = build_fmu(spec, tmp_path / f"src{fmi}.fmu", fmi=fmi)
+    proc = subprocess.run([sys.executable, "-m", "fmpy", "compile", str(path)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    res = simulate_fmu(str(path), stop_time=0.05, output_interval=0.01,
+                       start_values={"thrust": 40000.0, "rotor_speed": 33.93}, output=["mean_inflow"])  # fmt: skip
+    ct = 40000 / (1.225 * math.pi * 7.315**2 * (33.93 * 7.315) ** 2)
+    assert res["mean_inflow"][-1] == pytest.approx(math.sqrt(ct / 2), rel=1e-12)
