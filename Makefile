@@ -26,3 +26,4 @@ clean:
 
 bench: install
 	$(BIN)/rotor-inflow bench --out results
+	$(BIN)/rotor-inflow fmu bench --out results

@@ -15,7 +15,7 @@ from inflow_core.errors import InflowError
 from .generate import FmuSpec, render_model_description, render_model_description_fmi2, write_sources
 
 MODEL_IDENTIFIER = "rotor_inflow"
-CFLAGS = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-fvisibility=default"]
+CFLAGS = ["-std=c99", "-O3", "-funroll-loops", "-fPIC", "-Wall", "-Wextra", "-Werror", "-fvisibility=default"]
 RUNTIME = {3: ("model.h", "model.c", "fmi3.c"), 2: ("model.h", "model.c", "fmi2.c")}
 HEADERS = {3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
            2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")}  # fmt: skip
@@ -36,6 +36,21 @@ def fmi_headers_dir() -> Path:
 
 def runtime_dir() -> Path:
     return Path(str(files("rotor_inflow_fmu") / "runtime"))
+
+
+def host_source() -> Path:
+    """A minimal FMI 3 host in C (no Python): used by the tests and by the benchmark."""
+    return Path(str(files("rotor_inflow_fmu") / "host" / "host3.c"))
+
+
+def compile_host(exe: Path, sanitize: bool = False) -> Path:
+    flags = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g"] if sanitize else ["-O2"]
+    cmd = ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-D_POSIX_C_SOURCE=200809L", *flags,
+           f"-I{fmi_headers_dir()}", "-o", str(exe), str(host_source()), "-ldl", "-lm"]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise FmuBuildError(f"compiling the C host failed:\n{proc.stderr}")
+    return exe
 
 
 def build_fmu(spec: FmuSpec, out: Path, fmi: int = 3, cc: str = "gcc", extra_cflags: tuple[str, ...] = ()) -> Path:

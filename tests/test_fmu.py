@@ -291,14 +291,9 @@ def test_fmi2_validates_and_equals_fmi3_bit_for_bit(fmus, tmp_path):
 
 
 def _host(tmp_path, sanitize=False):
-    from rotor_inflow_fmu.build import fmi_headers_dir
+    from rotor_inflow_fmu.build import compile_host
 
-    exe = tmp_path / ("host3_asan" if sanitize else "host3")
-    flags = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g"] if sanitize else ["-O2"]
-    src = str(__import__("pathlib").Path(__file__).parent / "c_host" / "host3.c")
-    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-D_POSIX_C_SOURCE=200809L", *flags,
-                    f"-I{fmi_headers_dir()}", "-o", str(exe), src, "-ldl", "-lm"], check=True)  # fmt: skip
-    return exe
+    return compile_host(tmp_path / ("host3_asan" if sanitize else "host3"), sanitize)
 
 
 def _fmpy_series(path, n_steps, h):
