@@ -355,3 +355,61 @@ def test_fmpy_compile_rebuilds_from_the_shipped_sources(fmus, tmp_path, fmi):
                        start_values={"thrust": 40000.0, "rotor_speed": 33.93}, output=["mean_inflow"])  # fmt: skip
     ct = 40000 / (1.225 * math.pi * 7.315**2 * (33.93 * 7.315) ** 2)
     assert res["mean_inflow"][-1] == pytest.approx(math.sqrt(ct / 2), rel=1e-12)
+
+
+def _fmpy2_hover_series(path, steps, thrust=40000.0, comm=0.01):
+    fmu = _fmi2_slave(path)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.setReal([VR["thrust"], VR["freestream_x"]], [thrust, -30.0])
+    fmu.exitInitializationMode()
+    for k in range(steps):
+        fmu.doStep(k * comm, comm)
+    out = fmu.getReal([VR["mean_inflow"], VR["lambda_0"], VR["lambda_1c"]])
+    fmu.freeInstance()
+    return out
+
+
+@pytest.fixture(scope="module")
+def fmu2(fmus, tmp_path_factory):
+    spec, _ = fmus["small"]
+    return build_fmu(spec, tmp_path_factory.mktemp("fmu2") / "small2.fmu", fmi=2)
+
+
+def test_libcosimpy_runs_the_fmi2_fmu_and_agrees(fmu2):
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    ex = CosimExecution.from_step_size(step_size=int(0.01 * 1e9))  # libcosim counts time in ns
+    idx = ex.add_local_slave(local_slave=CosimLocalSlave(fmu_path=str(fmu2), instance_name="inflow"))
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(observer=obs)
+    ex.real_initial_value(slave_index=idx, variable_reference=VR["thrust"], value=40000.0)
+    ex.real_initial_value(slave_index=idx, variable_reference=VR["freestream_x"], value=-30.0)
+    assert ex.simulate_until(target_time=int(0.5e9))
+    got = obs.last_real_values(slave_index=idx, variable_references=[VR[n] for n in ("mean_inflow", "lambda_0",
+                                                                                      "lambda_1c")])  # fmt: skip
+    assert got == pytest.approx(_fmpy2_hover_series(fmu2, 50), rel=1e-12)  # same binary and inputs
+
+
+def test_ecospy_runs_the_fmi2_fmu_and_agrees(fmu2):
+    import ctypes
+    import glob
+    import os
+    import sys
+
+    tbb = sorted(glob.glob(os.path.join(sys.prefix, "lib", "libtbb.so.12*")))
+    assert tbb, "the tbb package provides libtbb.so.12, which ecospy's native library needs"
+    ctypes.CDLL(tbb[0], mode=ctypes.RTLD_GLOBAL)  # on the library path before ecospy loads libecosc
+    from ecospy import EcosSimulation, EcosSimulationStructure
+
+    ss = EcosSimulationStructure()
+    ss.add_model("inflow", str(fmu2))
+    with EcosSimulation(structure=ss, step_size=0.01) as sim:
+        sim.set_real("inflow::thrust", 40000.0)
+        sim.set_real("inflow::freestream_x", -30.0)
+        sim.init()
+        sim.step(50)
+        got = [sim.get_real(f"inflow::{n}") for n in ("mean_inflow", "lambda_0", "lambda_1c")]
+    assert got == pytest.approx(_fmpy2_hover_series(fmu2, 50), rel=1e-12)
