@@ -2,6 +2,7 @@
 
 import hashlib
 import math
+import os
 import subprocess
 import zipfile
 
@@ -18,13 +19,18 @@ PROBES = (Probe("wing", 1.0, 2.0, -0.5), Probe("fwd", 5.0, 0.0, -1.0))
 OUTS = ["lambda_0", "lambda_1c", "lambda_1s", "mean_inflow", "wake_skew", "mass_flow"]
 
 
+SANITIZE = ("-fsanitize=address,undefined", "-fno-sanitize-recover=undefined", "-fno-omit-frame-pointer", "-g")
+SANITIZED_RUN = os.environ.get("ROTOR_INFLOW_TEST_SANITIZED") == "1"  # set by test_suite_under_sanitizers
+
+
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
     folder = tmp_path_factory.mktemp("fmu")
+    flags = SANITIZE if SANITIZED_RUN else ()
     small = FmuSpec(odd=4, even=2, step_s=0.002, probes=PROBES)
     full = FmuSpec(odd=12, even=8, step_s=0.002, probes=PROBES)
-    return {"small": (small, build_fmu(small, folder / "small.fmu")),
-            "full": (full, build_fmu(full, folder / "full.fmu"))}  # fmt: skip
+    return {"small": (small, build_fmu(small, folder / "small.fmu", extra_cflags=flags)),
+            "full": (full, build_fmu(full, folder / "full.fmu", extra_cflags=flags))}  # fmt: skip
 
 
 def _slave(path, name="a"):
@@ -413,3 +419,49 @@ def test_ecospy_runs_the_fmi2_fmu_and_agrees(fmu2):
         sim.step(50)
         got = [sim.get_real(f"inflow::{n}") for n in ("mean_inflow", "lambda_0", "lambda_1c")]
     assert got == pytest.approx(_fmpy2_hover_series(fmu2, 50), rel=1e-12)
+
+
+def test_wrong_call_order_is_an_error(fmus):
+    from fmpy.fmi1 import FMICallException
+
+    _, path = fmus["small"]
+    fmu = _slave(path)
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.0, 0.002)  # before initialisation
+    with pytest.raises(FMICallException):
+        fmu.exitInitializationMode()  # not in initialisation mode
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    with pytest.raises(FMICallException):
+        fmu.setFloat64([VR["radius"]], [5.0])  # a fixed parameter after initialisation
+    with pytest.raises(FMICallException):
+        fmu.setFloat64([VR["lambda_0"]], [1.0])  # an output
+    fmu.freeInstance()
+
+
+def test_fmi2_simulate_fmu_and_symbols(fmu2):
+    res = simulate_fmu(str(fmu2), stop_time=0.1, output_interval=0.01, start_values={"thrust": 40000.0},
+                       output=["mean_inflow", "disk_inflow_0"])  # fmt: skip
+    ct = 40000 / (1.225 * math.pi * 7.315**2 * (33.93 * 7.315) ** 2)
+    assert res["mean_inflow"][-1] == pytest.approx(math.sqrt(ct / 2), rel=1e-12)
+    binary = f"{extract(fmu2)}/binaries/linux64/rotor_inflow.so"
+    syms = subprocess.run(["nm", "-D", "--defined-only", binary], capture_output=True, text=True).stdout
+    for fn in ("fmi2Instantiate", "fmi2DoStep", "fmi2GetReal", "fmi2SerializeFMUstate", "fmi2GetRealStatus"):
+        assert f" T {fn}\n" in syms
+
+
+@pytest.mark.skipif(SANITIZED_RUN, reason="this is the test that starts the sanitized run")
+def test_suite_under_sanitizers(tmp_path):
+    """The FMU tests once more against an AddressSanitizer + UBSan build, in a Python with the sanitizer runtimes
+    preloaded (leak checking off: CPython itself does not free everything at exit).  Any report fails the run."""
+    import sys
+
+    libs = [subprocess.run(["gcc", f"-print-file-name={n}"], capture_output=True, text=True).stdout.strip()
+            for n in ("libasan.so", "libubsan.so")]  # fmt: skip
+    env = dict(os.environ, ROTOR_INFLOW_TEST_SANITIZED="1", LD_PRELOAD=":".join(libs),
+               ASAN_OPTIONS="detect_leaks=0:halt_on_error=1", UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1")
+    keep = "not compile and not ecospy and not libcosimpy and not byte_identical and not full_truncation"
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", __file__, "-k", keep],
+                          capture_output=True, text=True, env=env, cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "AddressSanitizer" not in proc.stderr and "runtime error" not in proc.stderr
