@@ -97,9 +97,11 @@ static int lu_factor(int n, double *a, int *piv)
         if (best == 0.0) return k + 1;
         if (p != k) for (j = 0; j < n; j++) { double tmp = a[k * n + j]; a[k * n + j] = a[p * n + j]; a[p * n + j] = tmp; }
         for (i = k + 1; i < n; i++) {
-            double l = a[i * n + k] / a[k * n + k];
-            a[i * n + k] = l;
-            for (j = k + 1; j < n; j++) a[i * n + j] -= l * a[k * n + j];
+            double *restrict ri = a + i * n;           /* rows i and k never overlap (i > k) */
+            const double *restrict rk = a + k * n;
+            double l = ri[k] / rk[k];
+            ri[k] = l;
+            for (j = k + 1; j < n; j++) ri[j] -= l * rk[j];
         }
     }
     return 0;
