@@ -1,0 +1,150 @@
+"""Property-based tests (hypothesis): random loadings and flight states for the core, random inputs and call orders
+for the FMU.  Each case gives finite outputs within physical bounds, or a clean error; clamps are counted."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from inflow_core.errors import InflowError
+from inflow_core.model import MIN_MASS_FLOW, FiniteStateModel
+from inflow_core.stepper import FixedStepCore
+
+MODEL = FiniteStateModel(6, 4)
+SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+flight = st.fixed_dictionaries({
+    "ct": st.floats(-0.01, 0.02), "cmx": st.floats(-1e-3, 1e-3), "cmy": st.floats(-1e-3, 1e-3),
+    "mu": st.floats(0.0, 1.0), "lambda_f": st.floats(-0.3, 0.3), "h": st.floats(0.01, 1.5),
+})  # fmt: skip
+
+
+@SETTINGS
+@given(start=flight, end=flight)
+def test_core_from_any_trim_to_any_inputs_stays_finite_and_bounded(start, end):
+    """From the steady state of one random condition, 100 steps at another (μ 0–1, λ_f −0.3–0.3 through the
+    vortex-ring and windmill-brake regions, negative thrust): finite states, |λ_m| bounded by momentum theory's
+    largest possible value (sqrt(|C_T|/2) + |λ_f| + margin), the floors respected and counted."""
+    core = FixedStepCore(MODEL, 0.5)
+    core.initialize_steady(*MODEL.tau_from_rotor_coefficients(start["ct"], start["cmx"], start["cmy"]),
+                           start["mu"], start["lambda_f"])  # fmt: skip
+    tau = MODEL.tau_from_rotor_coefficients(end["ct"], end["cmx"], end["cmy"])
+    bound = math.sqrt(max(abs(start["ct"]), abs(end["ct"])) / 2) + abs(start["lambda_f"]) + abs(end["lambda_f"])
+    for _ in range(100):
+        s = core.step(*tau, end["mu"], end["lambda_f"], h=end["h"])
+        assert np.all(np.isfinite(s.alpha_c)) and np.all(np.isfinite(s.alpha_s)) and math.isfinite(s.lambda_m)
+        assert abs(s.lambda_m) <= 2.0 * bound + 0.05
+        assert s.flow.V_T >= MIN_MASS_FLOW and s.flow.V_m >= MIN_MASS_FLOW
+    raw_vt = math.hypot(end["mu"], end["lambda_f"] + s.lambda_m)
+    if raw_vt < MIN_MASS_FLOW:
+        assert s.clamp_count > 0
+
+
+@SETTINGS
+@given(bad=st.sampled_from([math.nan, math.inf, -math.inf]), which=st.sampled_from(["mu", "lambda_f", "tau"]))
+def test_core_rejects_non_finite_inputs_cleanly(bad, which):
+    core = FixedStepCore(MODEL, 0.5)
+    tau_c, tau_s = MODEL.tau_from_rotor_coefficients(0.006)
+    core.initialize_steady(tau_c, tau_s)
+    kw = {"mu": 0.1, "lambda_f": 0.0}
+    if which == "tau":
+        tau_c = tau_c.copy()
+        tau_c[0] = bad
+    else:
+        kw[which] = bad
+    with pytest.raises(InflowError):
+        core.step(tau_c, tau_s, **kw)
+    assert np.all(np.isfinite(core.state.alpha_c))  # the state is untouched by a refused step
+
+
+# ---- the FMU ----------------------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def fmu_path(tmp_path_factory):
+    from rotor_inflow_fmu.build import build_fmu
+    from rotor_inflow_fmu.generate import FmuSpec, Probe
+
+    spec = FmuSpec(odd=4, even=2, step_s=0.01, probes=(Probe("nose", 6.0, 0.0, -0.5),))
+    return build_fmu(spec, tmp_path_factory.mktemp("prop") / "p.fmu")
+
+
+def _instance(path):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi3 import FMU3Slave
+
+    md = read_model_description(path)
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier="rotor_inflow")
+    fmu.instantiate()
+    return fmu
+
+
+values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-1e6, 1e6))
+
+
+@SETTINGS
+@given(inputs=st.lists(st.tuples(st.sampled_from(range(1, 9)), values), min_size=1, max_size=12))
+def test_fmu_random_inputs_give_finite_outputs_or_a_clean_error(fmu_path, inputs):
+    from fmpy.fmi1 import FMICallException
+
+    from rotor_inflow_fmu.generate import VR
+
+    fmu = _instance(fmu_path)
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.setFloat64([VR["thrust"]], [40000.0])
+    fmu.exitInitializationMode()
+    t = 0.0
+    for vr, value in inputs:
+        try:
+            fmu.setFloat64([vr], [value])
+            fmu.doStep(t, 0.01)
+            t += 0.01
+        except FMICallException:
+            continue  # a clean error for non-finite input or rotor_speed/density <= 0
+        outs = fmu.getFloat64([VR[n] for n in ("lambda_0", "mean_inflow", "wake_skew", "mass_flow")])
+        assert all(math.isfinite(v) for v in outs)
+        assert 0.0 <= outs[2] <= math.pi / 2
+    fmu.freeInstance()
+
+
+CALLS = ["enter_init", "exit_init", "step", "set", "get", "reset", "terminate", "get_state", "set_state"]
+
+
+@SETTINGS
+@given(order=st.lists(st.sampled_from(CALLS), min_size=1, max_size=15))
+def test_fmu_random_call_orders_never_crash(fmu_path, order):
+    """Any sequence of FMI calls either succeeds or returns an error: never a crash, never a NaN output."""
+    from fmpy.fmi1 import FMICallException
+
+    from rotor_inflow_fmu.generate import VR
+
+    fmu = _instance(fmu_path)
+    state = None
+    t = 0.0
+    for call in order:
+        try:
+            if call == "enter_init":
+                fmu.enterInitializationMode(startTime=0.0)
+                t = 0.0
+            elif call == "exit_init":
+                fmu.exitInitializationMode()
+            elif call == "step":
+                fmu.doStep(t, 0.01)
+                t += 0.01
+            elif call == "set":
+                fmu.setFloat64([VR["thrust"]], [35000.0])
+            elif call == "get":
+                assert all(math.isfinite(v) for v in fmu.getFloat64([VR["mean_inflow"], VR["lambda_0"]]))
+            elif call == "reset":
+                fmu.reset()
+                t = 0.0
+            elif call == "terminate":
+                fmu.terminate()
+            elif call == "get_state":
+                state = fmu.getFMUState()
+            elif call == "set_state" and state is not None:
+                fmu.setFMUState(state)
+        except FMICallException:
+            pass
+    fmu.freeInstance()
