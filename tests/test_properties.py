@@ -87,7 +87,6 @@ values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-1e
 @given(inputs=st.lists(st.tuples(st.sampled_from(range(1, 9)), values), min_size=1, max_size=12))
 def test_fmu_random_inputs_give_finite_outputs_or_a_clean_error(fmu_path, inputs):
     from fmpy.fmi1 import FMICallException
-
     from rotor_inflow_fmu.generate import VR
 
     fmu = _instance(fmu_path)
@@ -116,7 +115,6 @@ CALLS = ["enter_init", "exit_init", "step", "set", "get", "reset", "terminate", 
 def test_fmu_random_call_orders_never_crash(fmu_path, order):
     """Any sequence of FMI calls either succeeds or returns an error: never a crash, never a NaN output."""
     from fmpy.fmi1 import FMICallException
-
     from rotor_inflow_fmu.generate import VR
 
     fmu = _instance(fmu_path)
