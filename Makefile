@@ -26,4 +26,3 @@ clean:
 
 bench: install
 	$(BIN)/rotor-inflow bench --out results
-	$(BIN)/rotor-inflow fmu bench --out results

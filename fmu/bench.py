@@ -1,9 +1,16 @@
-"""``rotor-inflow fmu bench``: speed of the FMU (a benchmark, not a test), written to results/bench_fmu.json.
+"""``rotor-inflow bench`` / ``make bench``: one harness for speed, scaling and headroom (a benchmark, not a test).
 
-In one run: the FMU build time; fmi3DoStep from the C host (no Python) and through fmpy's low-level API; the cost
-to instantiate and initialise; and one JSBSim AH-1S frame (``fdm.run()`` at 120 Hz), the budget the inflow step
-must fit beside.  Case: (12, 8), cosine and sine (136 states), 8 probes above the disk, a 64-point disk grid, one
-internal step per doStep.
+In one run on this machine, written to results/bench.json (and a PNG of the scaling):
+* per step, (12, 8) cosine and sine (136 states), 8 probes above the disk and a 64-point disk grid: fmi3DoStep
+  from a C host (no Python), through fmpy's low-level API, the numpy core, and one JSBSim AH-1S frame
+  (``fdm.run()`` at 120 Hz, which includes FGRotor's own uniform-inflow rotor: the budget the inflow step sits in);
+* the exact solution's cost per point against the finite-state field's, with the finite-state accuracy;
+* scaling of the numpy step with the truncation, (4, 2) … (16, 12), and of the field with the number of output
+  points, with fitted exponents; memory per FMU instance (its whole state, history included);
+* floating-point operations per step counted from the matrix shapes, and the achieved rate as a fraction of this
+  machine's measured peak (a large numpy matrix product);
+* precompute time and FMU build time; instantiate + initialise time.
+Peers (dynbem's Pitt–Peters and VPM steps) are not measured yet.
 """
 
 from __future__ import annotations
@@ -109,11 +116,167 @@ def run_bench(quick: bool = False) -> dict:
     return figures
 
 
+def flops_per_step(n_c: int, n_s: int, n_out: int) -> float:
+    """Floating-point operations of one step counted from the shapes: per set an LU (2n³/3), two triangular
+    solve pairs (2·2n²), six matrix-vector products (6·2n²) and the stage-matrix forming (~4n²); the consistency
+    row every 8 steps (an LU of n_c, amortised); outputs: a (4 n_out × n) product."""
+    per_set = sum(2 * n**3 / 3 + 4 * n * n + 12 * n * n + 4 * n * n for n in (n_c, n_s))
+    return per_set + (2 * n_c**3 / 3) / 8 + 2 * 4 * n_out * (n_c + n_s)
+
+
+def peak_gflops(size: int = 1500, repeats: int = 3) -> float:
+    """This machine's double-precision rate on a large numpy matrix product [GFLOP/s]."""
+    a = np.random.default_rng(0).standard_normal((size, size))
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        a @ a
+        best = min(best, time.perf_counter() - t0)
+    return 2 * size**3 / best / 1e9
+
+
+def scaling(quick: bool) -> dict:
+    from inflow_core.cli.bench import PROBES as CORE_PROBES
+    from inflow_core.cli.bench import bench_core_step, disk_grid
+    from inflow_core.model import FiniteStateModel
+    from inflow_core.outputs import FieldMap
+
+    truncs = [(4, 2), (6, 4), (8, 6), (12, 8), (16, 12)]
+    steps = 300 if quick else 1500
+    rows = []
+    for odd, even in truncs:
+        m = FiniteStateModel(odd, even)
+        rows.append({"odd": odd, "even": even, "states": m.cos.size + m.sin.size,
+                     "numpy_step_us_median": bench_core_step(odd, even, steps=steps)["median"]})  # fmt: skip
+    states = np.array([r["states"] for r in rows], float)
+    cost = np.array([r["numpy_step_us_median"] for r in rows])
+    exponent = float(np.polyfit(np.log(states[-3:]), np.log(cost[-3:]), 1)[0])
+    model = FiniteStateModel(12, 8)
+    points_rows = []
+    rng = np.random.default_rng(2)
+    for n in (8, 64, 512) if quick else (8, 64, 512, 2048):
+        pts = np.column_stack([rng.uniform(-1.5, 1.5, n), rng.uniform(-1.5, 1.5, n), -rng.uniform(0, 1.5, n)])
+        fmap = FieldMap(model, pts, in_plane=False, downstream=False)
+        a_c, a_s = np.ones(model.cos.size), np.ones(model.sin.size)
+        t0 = time.perf_counter()
+        reps = 200
+        for _ in range(reps):
+            fmap.velocity(a_c, a_s, 0.3)
+        points_rows.append({"points": n, "field_us": 1e6 * (time.perf_counter() - t0) / reps})
+    p = np.array([r["points"] for r in points_rows], float)
+    c = np.array([r["field_us"] for r in points_rows])
+    p_exp = float(np.polyfit(np.log(p[-2:]), np.log(c[-2:]), 1)[0])
+    del CORE_PROBES, disk_grid
+    return {"truncations": rows, "step_cost_exponent_in_states": exponent, "points": points_rows,
+            "field_cost_exponent_in_points": p_exp}  # fmt: skip
+
+
+def exact_versus_finite_state() -> dict:
+    """Cost per point and agreement of the finite-state field with the exact solution (χ = 30°, steady, elliptic)."""
+    from inflow_core.exact import exact_velocity
+    from inflow_core.loading import Loading
+    from inflow_core.model import FiniteStateModel
+    from inflow_core.outputs import FieldMap
+
+    x = np.linspace(-2, 2, 41)
+    pts = np.vstack([np.column_stack([x, 0 * x, np.full_like(x, z)]) for z in (0.0, -0.5, -1.0)])
+    chi = math.radians(30)
+    t0 = time.perf_counter()
+    ex = exact_velocity(pts, Loading.elliptic(), chi).velocity
+    exact_us = 1e6 * (time.perf_counter() - t0) / len(pts)
+    model = FiniteStateModel(12, 8)
+    fmap = FieldMap(model, pts)
+    a_c, a_s = model.steady_linear(*model.tau_from_loading(Loading.elliptic()), chi)
+    t0 = time.perf_counter()
+    for _ in range(100):
+        fs = fmap.velocity(a_c, a_s, chi)
+    fs_us = 1e6 * (time.perf_counter() - t0) / 100 / len(pts)
+    rms = float(np.sqrt(np.mean((fs[:, 2] - ex[:, 2]) ** 2)) / np.max(np.abs(ex[:, 2])))
+    return {"exact_point_us": exact_us, "finite_state_point_us": fs_us, "exact_over_finite_state": exact_us / fs_us,
+            "finite_state_w_rms_pct": 100 * rms}  # fmt: skip
+
+
+def full(quick: bool = False) -> dict:
+    from inflow_core.cli.bench import run_bench as core_bench
+    from inflow_core.model import FiniteStateModel
+
+    from .generate import FmuSpec
+
+    figures = {"machine": None}
+    core = core_bench(quick)
+    figures["machine"] = core.pop("machine")
+    figures.update(core)
+    figures.update(run_bench(quick))
+    figures["exact_vs_finite_state"] = exact_versus_finite_state()
+    figures["scaling"] = scaling(quick)
+    m = FiniteStateModel(12, 8)
+    n_out = 64 + len(PROBES)
+    flops = flops_per_step(m.cos.size, m.sin.size, n_out)
+    peak = peak_gflops(800 if quick else 1500)
+    figures["flops_per_step"] = flops
+    figures["machine_peak_gflops"] = peak
+    figures["c_step_fraction_of_peak"] = flops / (figures["inflow_step_c_us_median"] * 1e-6) / (peak * 1e9)
+    figures["numpy_step_fraction_of_peak"] = flops / (figures["numpy_step_us_median"] * 1e-6) / (peak * 1e9)
+    figures["fmu_instance_bytes"] = instance_bytes(FmuSpec(odd=12, even=8, step_s=1 / 120, probes=PROBES))
+    return figures
+
+
+def instance_bytes(spec) -> int:
+    """The whole state of one FMU instance (what serialisation copies): model states, buffers, inputs, outputs."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi3 import FMU3Slave
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = build_fmu(spec, Path(tmp) / "m.fmu")
+        md = read_model_description(path)
+        fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier="rotor_inflow")
+        fmu.instantiate()
+        fmu.enterInitializationMode(startTime=0.0)
+        fmu.exitInitializationMode()
+        state = fmu.getFMUState()
+        size = len(fmu.serializeFMUState(state))
+        fmu.freeInstance()
+    return size
+
+
+def plot(figures: dict, out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sc = figures["scaling"]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    states = [r["states"] for r in sc["truncations"]]
+    axes[0].loglog(states, [r["numpy_step_us_median"] for r in sc["truncations"]], "o-")
+    for r in sc["truncations"]:
+        axes[0].annotate(f"({r['odd']},{r['even']})", (r["states"], r["numpy_step_us_median"]), fontsize=8)
+    axes[0].set_xlabel("states (cos + sin)")
+    axes[0].set_ylabel("numpy step [µs]")
+    axes[0].set_title(f"step cost ~ states^{sc['step_cost_exponent_in_states']:.2f}")
+    axes[1].loglog([r["points"] for r in sc["points"]], [r["field_us"] for r in sc["points"]], "o-")
+    axes[1].set_xlabel("output points")
+    axes[1].set_ylabel("field evaluation [µs]")
+    axes[1].set_title(f"field cost ~ points^{sc['field_cost_exponent_in_points']:.2f}")
+    for ax in axes:
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    path = out / "bench_scaling.png"
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 def run(args) -> int:
-    figures = run_bench(args.quick)
+    figures = full(args.quick)
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "bench_fmu.json").write_text(json.dumps(figures, indent=2))
-    for k, v in figures.items():
-        print(f"{k}: {v:.3f}" if isinstance(v, float) else f"{k}: {v}")
-    print(f"wrote {args.out / 'bench_fmu.json'}", file=sys.stderr)
+    (args.out / "bench.json").write_text(json.dumps(figures, indent=2))
+    png = plot(figures, args.out)
+    if args.json:
+        print(json.dumps(figures))
+    else:
+        for k, v in figures.items():
+            if isinstance(v, float):
+                print(f"{k}: {v:.3f}")
+    print(f"wrote {args.out / 'bench.json'} and {png}", file=sys.stderr)
     return 0

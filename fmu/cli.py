@@ -49,8 +49,9 @@ def register(sub) -> None:
     b.add_argument("--radius", type=float, default=7.315, help="rotor radius R [m] (default 7.315, AH-1S)")
     b.add_argument("--out", type=Path, required=True, help="output .fmu")
     b.set_defaults(execute=run_build)
-    bench = fsub.add_parser("bench", help="benchmark the FMU (results/bench_fmu.json)")
-    bench.add_argument("--quick", action="store_true", help="short run")
+    bench = sub.add_parser("bench", help="benchmarks: speed, scaling and headroom (results/bench.json)")
+    bench.add_argument("--quick", action="store_true", help="short run (under a minute)")
+    bench.add_argument("--json", action="store_true", help="print the figures as JSON")
     bench.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
     bench.set_defaults(execute=_run_bench)
 

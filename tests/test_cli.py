@@ -172,6 +172,9 @@ def test_bench_quick_smoke(tmp_path, capsys):
 
     assert main(["bench", "--quick", "--json", "--out", str(tmp_path)]) == 0
     figures = json.loads((tmp_path / "bench.json").read_text())
-    for key in ("numpy_step_us_median", "numpy_step_us_p99", "exact_point_us_median", "precompute_ms"):
-        assert figures[key] > 0
-    assert json.loads(capsys.readouterr().out.splitlines()[-1]) == figures
+    for key in ("inflow_step_c_us_median", "fmpy_step_us_median", "numpy_step_us_median", "jsbsim_frame_us_median",
+                "exact_point_us_median", "flops_per_step", "machine_peak_gflops", "fmu_instance_bytes"):  # fmt: skip
+        assert figures[key] > 0, key
+    assert len(figures["scaling"]["truncations"]) == 5
+    assert (tmp_path / "bench_scaling.png").exists()
+    assert json.loads(capsys.readouterr().out.splitlines()[-1])["flops_per_step"] == figures["flops_per_step"]

@@ -12,7 +12,7 @@ from importlib.metadata import entry_points
 
 from .. import __version__
 from ..errors import InflowError
-from . import accuracy, bench, demo, field, fs_accuracy, paper
+from . import accuracy, demo, field, fs_accuracy, paper
 
 EXIT_USAGE = 2  # bad input: the message names the value (argparse uses 2 too)
 
@@ -36,7 +36,6 @@ def build_parser() -> argparse.ArgumentParser:
     demo.register(sub)
     accuracy.register(sub)
     fs_accuracy.register(sub)
-    bench.register(sub)
     paper.register(sub)
     for ep in entry_points(group="rotor_inflow.commands"):
         ep.load()(sub)

@@ -1,6 +1,7 @@
-"""``rotor-inflow bench``: speed of the numpy core and of the exact solution (a benchmark, not a test).
+"""Benchmarks of the numpy core and of the exact solution, for the ``rotor-inflow bench`` harness (registered by the
+FMU package, which adds the native figures).
 
-Figures go to results/bench.json; timings are medians and p99 over repeated calls in this one run.  The core step
+Timings are medians and p99 over repeated calls in one run.  The core step
 is measured on a manoeuvre whose inputs change every step (C_T and μ vary, so V, χ and the matrices change and no
 factorisation is reused) and, separately, in a steady trim (where rounding still changes λ_m in its last digits,
 so the matrices are refactored too: the two figures differ only by noise).
@@ -8,13 +9,11 @@ so the matrices are refactored too: the two figures differ only by noise).
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import platform
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -94,25 +93,3 @@ def run_bench(quick: bool = False) -> dict:
         "precompute_ms": 1e3 * precompute_s,
         "quick": quick,
     }
-
-
-def register(sub) -> None:
-    p = sub.add_parser("bench", help="benchmark the numpy core and the exact solution (results/bench.json)")
-    p.add_argument("--quick", action="store_true", help="short run (under a minute)")
-    p.add_argument("--json", action="store_true", help="print the figures as JSON")
-    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
-    p.set_defaults(execute=run)
-
-
-def run(args) -> int:
-    figures = run_bench(args.quick)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "bench.json").write_text(json.dumps(figures, indent=2))
-    if args.json:
-        print(json.dumps(figures))
-    else:
-        for k, v in figures.items():
-            if k != "machine":
-                print(f"{k}: {v:.1f}" if isinstance(v, float) else f"{k}: {v}")
-    print(f"wrote {args.out / 'bench.json'}", file=sys.stderr)
-    return 0
