@@ -15,7 +15,7 @@ from inflow_core.errors import InflowError
 from .generate import FmuSpec, render_model_description, render_model_description_fmi2, write_sources
 
 MODEL_IDENTIFIER = "rotor_inflow"
-CFLAGS = ["-std=c99", "-O3", "-funroll-loops", "-fPIC", "-Wall", "-Wextra", "-Werror", "-fvisibility=default"]
+CFLAGS = ["-std=c99", "-O3", "-funroll-loops", "-fPIC", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden"]
 RUNTIME = {3: ("model.h", "model.c", "fmi3.c"), 2: ("model.h", "model.c", "fmi2.c")}
 HEADERS = {3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
            2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")}  # fmt: skip
@@ -73,7 +73,9 @@ def build_fmu(spec: FmuSpec, out: Path, fmi: int = 3, cc: str = "gcc", extra_cfl
         else:
             description = render_model_description_fmi2(spec, c_files, MODEL_IDENTIFIER)
         binary = Path(tmp) / f"{MODEL_IDENTIFIER}.so"
-        cmd = [cc, *CFLAGS, *extra_cflags, "-shared", "-o", str(binary), *(str(src / f) for f in c_files), "-lm"]
+        # -Bsymbolic: calls inside the FMU bind to its own functions even when another FMU exports the same names
+        cmd = [cc, *CFLAGS, *extra_cflags, "-shared", "-Wl,-Bsymbolic", "-o", str(binary),
+               *(str(src / f) for f in c_files), "-lm"]  # fmt: skip
         proc = subprocess.run(cmd, capture_output=True, text=True, cwd=src)
         if proc.returncode != 0:
             raise FmuBuildError(f"compiling the FMU failed:\n{proc.stderr}")

@@ -26,6 +26,9 @@ VR = {
     "disk_inflow": 30,
 }  # fmt: skip
 VR_PROBE0 = 100
+#: doStep refuses a communication step of more internal steps than this (1e6 ≈ 17 min at 1 ms: a typo such as
+#: 1e9 s would otherwise run for days)
+MAX_STEPS_PER_CALL = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -74,11 +77,24 @@ class FmuSpec:
     def manifest(self) -> dict:
         d = asdict(self)
         d["format"] = "rotor-inflow-fmu/1"
+        d["runtime_sha256"] = runtime_hash()  # a change to the C runtime changes the token too
         return d
 
     def token(self) -> str:
         text = json.dumps(self.manifest(), sort_keys=True)
         return "{" + hashlib.sha256(text.encode()).hexdigest()[:32] + "}"
+
+
+def runtime_hash() -> str:
+    """sha256 over the hand-written runtime sources (names and contents, sorted)."""
+    from importlib.resources import files
+
+    h = hashlib.sha256()
+    for p in sorted((Path(str(files("rotor_inflow_fmu"))) / "runtime").iterdir()):
+        if p.suffix in (".c", ".h"):
+            h.update(p.name.encode())
+            h.update(p.read_bytes())
+    return h.hexdigest()
 
 
 def grid_points(spec: FmuSpec) -> np.ndarray:
@@ -142,6 +158,7 @@ def render_config_h(spec: FmuSpec) -> str:
         "I12C": c.states.index((1, 2)) if (1, 2) in c.states else -1,
         "I12S": s.states.index((1, 2)) if (1, 2) in s.states else -1,
         "CONSISTENCY_REFRESH": CONSISTENCY_REFRESH,
+        "MAX_STEPS_PER_CALL": MAX_STEPS_PER_CALL,
     }  # fmt: skip
     consts = {
         "GAMMA_SDIRK": GAMMA_SDIRK, "MIN_MASS_FLOW": MIN_MASS_FLOW, "MEAN_INFLOW_GAIN": MEAN_INFLOW_GAIN,

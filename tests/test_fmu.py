@@ -465,3 +465,89 @@ def test_suite_under_sanitizers(tmp_path):
                           capture_output=True, text=True, env=env, cwd=tmp_path)  # fmt: skip
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert "AddressSanitizer" not in proc.stderr and "runtime error" not in proc.stderr
+
+
+def test_two_different_builds_share_a_process(fmus, tmp_path):
+    """Only the fmi* functions are exported (-fvisibility=hidden): a (6, 4) build loaded globally first must not
+    capture the model symbols of a (4, 2) build opened after it."""
+    import ctypes
+
+    other = build_fmu(FmuSpec(odd=6, even=4, step_s=0.002), tmp_path / "other.fmu")
+    ctypes.CDLL(f"{extract(other)}/binaries/x86_64-linux/rotor_inflow.so", mode=ctypes.RTLD_GLOBAL)
+    spec, path = fmus["small"]
+    assert _run_against_reference(spec, path, duration=1.0) <= 1e-12
+
+
+def test_overflowing_inputs_are_refused_not_returned_as_inf(fmus):
+    from fmpy.fmi1 import FMICallException
+
+    _, path = fmus["small"]
+    for name, value in (("freestream_x", -1e160), ("freestream_z", 1e300)):
+        fmu = _initialised(path, **{name: value})
+        with pytest.raises(FMICallException):
+            fmu.exitInitializationMode()
+        fmu.freeInstance()
+
+
+def test_a_failed_step_leaves_the_instance_at_the_communication_point(fmus):
+    from fmpy.fmi1 import FMICallException
+
+    _, path = fmus["small"]
+    fmu = _initialised(path)
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 0.01)
+    before = fmu.getFloat64([VR["time"]] + [VR[n] for n in OUTS])
+    fmu.setFloat64([VR["freestream_x"]], [-1e200])
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.01, 0.01)
+    assert fmu.getFloat64([VR["time"]] + [VR[n] for n in OUTS]) == before
+    fmu.setFloat64([VR["freestream_x"]], [0.0])
+    fmu.doStep(0.01, 0.01)  # the importer can retry from the same point
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.02, 1e9)  # a communication step of 5e11 internal steps is refused at once
+    fmu.freeInstance()
+
+
+def test_initial_unknowns_are_available_in_initialization_mode(fmus):
+    _, path = fmus["small"]
+    fmu = _initialised(path, freestream_x=-30.0)
+    during = fmu.getFloat64([VR[n] for n in OUTS])
+    fmu.exitInitializationMode()
+    assert during == fmu.getFloat64([VR[n] for n in OUTS]) and during[3] > 0
+    fmu.freeInstance()
+
+
+def test_state_machine_and_array_sizes_are_checked(fmus):
+    from fmpy.fmi1 import FMICallException
+
+    _, path = fmus["small"]
+    fmu = _slave(path)
+    with pytest.raises(FMICallException):
+        fmu.terminate()  # nothing to terminate yet
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    with pytest.raises(FMICallException):
+        fmu.getFloat64([VR["disk_inflow"]], 100)  # the array holds 64 values
+    fmu.terminate()
+    with pytest.raises(FMICallException):
+        fmu.setFloat64([VR["thrust"]], [1.0])  # after terminate
+    fmu.freeInstance()
+
+
+def test_tampered_or_foreign_states_are_refused(fmus, tmp_path):
+    from fmpy.fmi1 import FMICallException
+
+    spec, path = fmus["small"]
+    fmu = _initialised(path)
+    fmu.exitInitializationMode()
+    blob = bytearray(fmu.serializeFMUState(fmu.getFMUState()))
+    foreign = build_fmu(FmuSpec(odd=4, even=2, step_s=0.004, probes=PROBES), tmp_path / "foreign.fmu")  # same size
+    other = _initialised(foreign)
+    other.exitInitializationMode()
+    with pytest.raises(FMICallException):
+        other.deserializeFMUState(bytes(blob))  # another build: another token
+    blob[80:88] = b"\xff" * 8  # a NaN in the model data (freestream_x)
+    with pytest.raises(FMICallException):
+        fmu.deserializeFMUState(bytes(blob))
+    fmu.freeInstance()
+    other.freeInstance()

@@ -25,17 +25,22 @@ flight = st.fixed_dictionaries({
 @given(start=flight, end=flight)
 def test_core_from_any_trim_to_any_inputs_stays_finite_and_bounded(start, end):
     """From the steady state of one random condition, 100 steps at another (μ 0–1, λ_f −0.3–0.3 through the
-    vortex-ring and windmill-brake regions, negative thrust): finite states, |λ_m| bounded by momentum theory's
-    largest possible value (sqrt(|C_T|/2) + |λ_f| + margin), the floors respected and counted."""
+    vortex-ring and windmill-brake regions, negative thrust): finite states, the floors respected and counted, and
+    |λ_m| bounded: by momentum theory's scale sqrt(|C_T|/2) + |λ_f| (×2, + 0.05), plus 100 × the largest moment
+    coefficient.  The last term is measured, not derived: a hub moment at almost no mass flow (C_T = 0, μ = 0.004)
+    makes large inflow gradients, and during their decay the state-based λ_m = (2/√3)[L⁻¹M_NH α]_(0,1) picks up
+    0.05 per 8e-4 of C_M through the even states (the same transient coupling as the thrust-step dip noted on
+    the issue)."""
     core = FixedStepCore(MODEL, 0.5)
     core.initialize_steady(*MODEL.tau_from_rotor_coefficients(start["ct"], start["cmx"], start["cmy"]),
                            start["mu"], start["lambda_f"])  # fmt: skip
     tau = MODEL.tau_from_rotor_coefficients(end["ct"], end["cmx"], end["cmy"])
     bound = math.sqrt(max(abs(start["ct"]), abs(end["ct"])) / 2) + abs(start["lambda_f"]) + abs(end["lambda_f"])
+    moments = max(abs(start["cmx"]), abs(start["cmy"]), abs(end["cmx"]), abs(end["cmy"]))
     for _ in range(100):
         s = core.step(*tau, end["mu"], end["lambda_f"], h=end["h"])
         assert np.all(np.isfinite(s.alpha_c)) and np.all(np.isfinite(s.alpha_s)) and math.isfinite(s.lambda_m)
-        assert abs(s.lambda_m) <= 2.0 * bound + 0.05
+        assert abs(s.lambda_m) <= 2.0 * bound + 0.05 + 100.0 * moments
         assert s.flow.V_T >= MIN_MASS_FLOW and s.flow.V_m >= MIN_MASS_FLOW
     raw_vt = math.hypot(end["mu"], end["lambda_f"] + s.lambda_m)
     if raw_vt < MIN_MASS_FLOW:

@@ -121,6 +121,7 @@ fmi2Status fmi2Terminate(fmi2Component comp)
 {
     Instance *c = (Instance *)comp;
     if (!c) return fmi2Error;
+    if (c->phase != ST_STEP && c->phase != ST_INITIALIZATION) { log_fmi2(c, fmi2Error, "fmi2Terminate in the wrong state"); return fmi2Error; }
     c->phase = ST_TERMINATED;
     return fmi2OK;
 }
@@ -144,14 +145,21 @@ fmi2Status fmi2Reset(fmi2Component comp)
 fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
     Instance *c = (Instance *)comp;
+    ModelData preview, *src;
     size_t i;
+    char msg[256];
     if (!c) return fmi2Error;
+    src = &c->m;
+    if (c->phase == ST_INITIALIZATION) {  /* the initial unknowns: the steady state of the inputs set so far */
+        preview = c->m;
+        if (model_initialize(&preview, msg, sizeof(msg)) == 0) src = &preview;
+    }
     for (i = 0; i < nvr; i++) {
         size_t count;
         int w;
         double *p;
         if (vr[i] == VR_TIME) { value[i] = now2(c); continue; }
-        p = model_variable(&c->m, vr[i], 1, &count, &w);
+        p = model_variable(src, vr[i], 1, &count, &w);
         if (!p) { log_fmi2(c, fmi2Error, "unknown Real value reference %u", vr[i]); return fmi2Error; }
         value[i] = *p;
     }
@@ -161,11 +169,11 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
     Instance *c = (Instance *)comp;
-    size_t i;
+    size_t i, count;
+    int w;
     if (!c) return fmi2Error;
-    for (i = 0; i < nvr; i++) {
-        size_t count;
-        int w;
+    if (c->phase == ST_TERMINATED) { log_fmi2(c, fmi2Error, "fmi2SetReal after fmi2Terminate"); return fmi2Error; }
+    for (i = 0; i < nvr; i++) {  /* check every value first: a refused call changes nothing */
         double *p = model_variable(&c->m, vr[i], 1, &count, &w);
         if (!p || !w) { log_fmi2(c, fmi2Error, "value reference %u cannot be set", vr[i]); return fmi2Error; }
         if (w == 2 && c->phase != ST_INSTANTIATED && c->phase != ST_INITIALIZATION) {
@@ -173,8 +181,8 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
             return fmi2Error;
         }
         if (!isfinite(value[i])) { log_fmi2(c, fmi2Error, "value %g for reference %u is not finite", value[i], vr[i]); return fmi2Error; }
-        *p = value[i];
     }
+    for (i = 0; i < nvr; i++) *model_variable(&c->m, vr[i], 1, &count, &w) = value[i];
     return fmi2OK;
 }
 
@@ -234,12 +242,10 @@ fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state)
 
 fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state)
 {
-    Instance *c = (Instance *)comp;
-    fmi2CallbackFunctions cb;
-    if (!c || !state) return fmi2Error;
-    cb = c->cb;
-    memcpy(c, state, sizeof(Instance));
-    c->cb = cb;
+    Instance *c = (Instance *)comp, *s = (Instance *)state;
+    if (!c || !s) return fmi2Error;
+    c->m = s->m;  /* the model and the clock; the instance keeps its own name and callbacks */
+    c->phase = s->phase; c->t0 = s->t0; c->h = s->h; c->n = s->n;
     return fmi2OK;
 }
 
@@ -250,29 +256,70 @@ fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state)
     return fmi2OK;
 }
 
+#define STATE_TAG_SIZE 64  /* the GUID heads every serialized state */
+#define STATE_SIZE (STATE_TAG_SIZE + sizeof(ModelData) + 2 * sizeof(double) + sizeof(long long) + sizeof(int))
+
+static void state_tag(char *tag)
+{
+    size_t n = strlen(INSTANTIATION_TOKEN);
+    memset(tag, 0, STATE_TAG_SIZE);
+    memcpy(tag, INSTANTIATION_TOKEN, n < STATE_TAG_SIZE ? n : STATE_TAG_SIZE - 1);
+}
+
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate state, size_t *size)
 {
     (void)comp; (void)state;
-    *size = sizeof(Instance);
+    if (!size) return fmi2Error;
+    *size = STATE_SIZE;
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byte serialized[], size_t size)
 {
+    Instance *s = (Instance *)state;
+    fmi2Byte *p = serialized;
+    int phase;
     (void)comp;
-    if (!state || size < sizeof(Instance)) return fmi2Error;
-    memcpy(serialized, state, sizeof(Instance));
+    if (!s || size < STATE_SIZE) return fmi2Error;
+    state_tag((char *)p); p += STATE_TAG_SIZE;
+    memcpy(p, &s->m, sizeof(ModelData)); p += sizeof(ModelData);
+    memcpy(p, &s->t0, sizeof(double)); p += sizeof(double);
+    memcpy(p, &s->h, sizeof(double)); p += sizeof(double);
+    memcpy(p, &s->n, sizeof(long long)); p += sizeof(long long);
+    phase = (int)s->phase;
+    memcpy(p, &phase, sizeof(int));
     return fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte serialized[], size_t size, fmi2FMUstate *state)
 {
     Instance *c = (Instance *)comp, *s;
-    if (!c || size != sizeof(Instance) || !state) return fmi2Error;
+    const fmi2Byte *p = serialized;
+    char tag[STATE_TAG_SIZE];
+    int phase, i;
+    if (!c || !state || !serialized) return fmi2Error;
+    if (size != STATE_SIZE) { log_fmi2(c, fmi2Error, "serialized state has %zu bytes, expected %zu", size, (size_t)STATE_SIZE); return fmi2Error; }
+    state_tag(tag);
+    if (memcmp(p, tag, STATE_TAG_SIZE) != 0) { log_fmi2(c, fmi2Error, "serialized state is from another FMU build"); return fmi2Error; }
+    p += STATE_TAG_SIZE;
     s = *state ? (Instance *)*state : (Instance *)malloc(sizeof(Instance));
     if (!s) return fmi2Error;
-    memcpy(s, serialized, sizeof(Instance));
-    s->cb = c->cb;
+    memcpy(s, c, sizeof(Instance));
+    memcpy(&s->m, p, sizeof(ModelData)); p += sizeof(ModelData);
+    memcpy(&s->t0, p, sizeof(double)); p += sizeof(double);
+    memcpy(&s->h, p, sizeof(double)); p += sizeof(double);
+    memcpy(&s->n, p, sizeof(long long)); p += sizeof(long long);
+    memcpy(&phase, p, sizeof(int));
+    s->phase = (Phase)phase;
+    for (i = 0; i < N_C + N_S; i++) {
+        if (!isfinite(s->m.alpha[i])) { if (!*state) free(s); log_fmi2(c, fmi2Error, "serialized state is not finite"); return fmi2Error; }
+    }
+    if (phase < ST_INSTANTIATED || phase > ST_TERMINATED || !isfinite(s->m.lambda_m) || !isfinite(s->m.lambda_prev)
+        || model_check_inputs(&s->m, tag, sizeof(tag))) {
+        if (!*state) free(s);
+        log_fmi2(c, fmi2Error, "serialized state is invalid");
+        return fmi2Error;
+    }
     *state = s;
     return fmi2OK;
 }
@@ -320,18 +367,27 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
         return fmi2Error;
     }
     steps_f = communicationStepSize / c->h;
+    if (steps_f > MAX_STEPS_PER_CALL) {
+        log_fmi2(c, fmi2Error, "communicationStepSize = %g s is %g internal steps; at most %g per call",
+                 communicationStepSize, steps_f, (double)MAX_STEPS_PER_CALL);
+        return fmi2Error;
+    }
     steps = llround(steps_f);
     if (steps < 1 || fabs(steps_f - (double)steps) > 1e-9 * fmax(1.0, steps_f)) {
         log_fmi2(c, fmi2Error, "communicationStepSize = %.17g is not a multiple of the fixed internal step %.17g",
              communicationStepSize, c->h);
         return fmi2Error;
     }
-    for (k = 0; k < steps; k++) {
-        if (model_step(&c->m, c->h, msg, sizeof(msg))) {
-            log_fmi2(c, fmi2Error, "doStep at t = %.17g: %s", now2(c), msg);
-            return fmi2Error;
+    {
+        ModelData before = c->m;  /* a failed doStep leaves the instance as it was at the communication point */
+        for (k = 0; k < steps; k++) {
+            if (model_step(&c->m, c->h, msg, sizeof(msg))) {
+                log_fmi2(c, fmi2Error, "doStep at t = %.17g: %s", now2(c) + (double)k * c->h, msg);
+                c->m = before;
+                return fmi2Error;
+            }
         }
-        c->n++;
+        c->n += steps;
     }
     model_outputs(&c->m);
     return fmi2OK;

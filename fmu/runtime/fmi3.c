@@ -134,13 +134,22 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
     return fmi3OK;
 }
 
-fmi3Status fmi3EnterStepMode(fmi3Instance instance) { return instance ? fmi3OK : fmi3Error; }
+fmi3Status fmi3EnterStepMode(fmi3Instance instance)
+{
+    Instance *c = (Instance *)instance;
+    if (!c || c->phase != ST_STEP) { logf3(c, fmi3Error, "fmi3EnterStepMode: not after initialisation"); return fmi3Error; }
+    return fmi3OK;
+}
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) { (void)instance; return fmi3Error; }
 
 fmi3Status fmi3Terminate(fmi3Instance instance)
 {
     Instance *c = (Instance *)instance;
     if (!c) return fmi3Error;
+    if (c->phase != ST_STEP && c->phase != ST_INITIALIZATION) {
+        logf3(c, fmi3Error, "fmi3Terminate called in the wrong state");
+        return fmi3Error;
+    }
     c->phase = ST_TERMINATED;
     return fmi3OK;
 }
@@ -195,18 +204,27 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     }
     /* a fixed internal step: the communication step must be a whole number of them (to 1e-9 relative) */
     steps_f = communicationStepSize / c->h;
+    if (steps_f > MAX_STEPS_PER_CALL) {
+        logf3(c, fmi3Error, "communicationStepSize = %g s is %g internal steps; at most %g per call", communicationStepSize,
+              steps_f, (double)MAX_STEPS_PER_CALL);
+        return fmi3Error;
+    }
     steps = llround(steps_f);
     if (steps < 1 || fabs(steps_f - (double)steps) > 1e-9 * fmax(1.0, steps_f)) {
         logf3(c, fmi3Error, "communicationStepSize = %.17g is not a multiple of the fixed internal step %.17g",
               communicationStepSize, c->h);
         return fmi3Error;
     }
-    for (k = 0; k < steps; k++) {
-        if (model_step(&c->m, c->h, msg, sizeof(msg))) {
-            logf3(c, fmi3Error, "doStep at t = %.17g: %s", current_time(c), msg);
-            return fmi3Error;
+    {
+        ModelData before = c->m;  /* a failed doStep leaves the instance as it was at the communication point */
+        for (k = 0; k < steps; k++) {
+            if (model_step(&c->m, c->h, msg, sizeof(msg))) {
+                logf3(c, fmi3Error, "doStep at t = %.17g: %s", current_time(c) + (double)k * c->h, msg);
+                c->m = before;
+                return fmi3Error;
+            }
         }
-        c->n++;
+        c->n += steps;
     }
     model_outputs(&c->m);
     if (lastSuccessfulTime) *lastSuccessfulTime = current_time(c);
@@ -218,8 +236,16 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                           size_t nValueReferences, fmi3Float64 values[], size_t nValues)
 {
     Instance *c = (Instance *)instance;
+    ModelData preview;
+    ModelData *src;
     size_t i, k = 0;
+    char msg[256];
     if (!c) return fmi3Error;
+    src = &c->m;
+    if (c->phase == ST_INITIALIZATION) {  /* the initial unknowns: the steady state of the inputs set so far */
+        preview = c->m;
+        if (model_initialize(&preview, msg, sizeof(msg)) == 0) src = &preview;
+    }
     for (i = 0; i < nValueReferences; i++) {
         size_t count, j;
         int w;
@@ -229,11 +255,12 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
             values[k++] = current_time(c);
             continue;
         }
-        p = model_variable(&c->m, valueReferences[i], 0, &count, &w);
+        p = model_variable(src, valueReferences[i], 0, &count, &w);
         if (!p) { logf3(c, fmi3Error, "unknown Float64 value reference %u", valueReferences[i]); return fmi3Error; }
         if (k + count > nValues) { logf3(c, fmi3Error, "values array too short (%zu)", nValues); return fmi3Error; }
         for (j = 0; j < count; j++) values[k++] = p[j];
     }
+    if (k != nValues) { logf3(c, fmi3Error, "nValues = %zu, the references hold %zu values", nValues, k); return fmi3Error; }
     return fmi3OK;
 }
 
@@ -241,23 +268,28 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                           size_t nValueReferences, const fmi3Float64 values[], size_t nValues)
 {
     Instance *c = (Instance *)instance;
-    size_t i, k = 0;
+    size_t i;
     if (!c) return fmi3Error;
-    for (i = 0; i < nValueReferences; i++) {
+    if (c->phase == ST_TERMINATED) { logf3(c, fmi3Error, "fmi3SetFloat64 after fmi3Terminate"); return fmi3Error; }
+    if (nValues != nValueReferences) { logf3(c, fmi3Error, "nValues = %zu for %zu scalar references", nValues, nValueReferences); return fmi3Error; }
+    for (i = 0; i < nValueReferences; i++) {  /* check every value first: a refused call changes nothing */
         size_t count;
         int w;
         double *p = model_variable(&c->m, valueReferences[i], 0, &count, &w);
-        if (!p || !w) { logf3(c, fmi3Error, "value reference %u cannot be set", valueReferences[i]); return fmi3Error; }
+        if (!p || !w || count != 1) { logf3(c, fmi3Error, "value reference %u cannot be set", valueReferences[i]); return fmi3Error; }
         if (w == 2 && c->phase != ST_INSTANTIATED && c->phase != ST_INITIALIZATION) {
             logf3(c, fmi3Error, "parameter %u is fixed after initialisation", valueReferences[i]);
             return fmi3Error;
         }
-        if (k >= nValues) return fmi3Error;
-        if (!isfinite(values[k])) {
-            logf3(c, fmi3Error, "value %g for reference %u is not finite", values[k], valueReferences[i]);
+        if (!isfinite(values[i])) {
+            logf3(c, fmi3Error, "value %g for reference %u is not finite", values[i], valueReferences[i]);
             return fmi3Error;
         }
-        *p = values[k++];
+    }
+    for (i = 0; i < nValueReferences; i++) {
+        size_t count;
+        int w;
+        *model_variable(&c->m, valueReferences[i], 0, &count, &w) = values[i];
     }
     return fmi3OK;
 }
@@ -290,12 +322,9 @@ fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState)
 {
     Instance *c = (Instance *)instance, *s = (Instance *)FMUState;
-    fmi3InstanceEnvironment env;
-    fmi3LogMessageCallback log;
     if (!c || !s) return fmi3Error;
-    env = c->env; log = c->log;
-    memcpy(c, s, sizeof(Instance));
-    c->env = env; c->log = log;
+    c->m = s->m;  /* the model and the clock; the instance keeps its own name and callbacks */
+    c->phase = s->phase; c->t0 = s->t0; c->h = s->h; c->n = s->n;
     return fmi3OK;
 }
 
@@ -306,19 +335,34 @@ fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
     return fmi3OK;
 }
 
+#define STATE_TAG_SIZE 64  /* the instantiation token heads every serialized state */
+#define STATE_SIZE (STATE_TAG_SIZE + sizeof(ModelData) + 2 * sizeof(double) + sizeof(long long) + sizeof(int))
+
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size)
 {
     (void)instance; (void)FMUState;
-    *size = sizeof(Instance);
+    if (!size) return fmi3Error;
+    *size = STATE_SIZE;
     return fmi3OK;
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
                                  size_t size)
 {
+    Instance *s = (Instance *)FMUState;
+    int phase;
+    fmi3Byte *p = serializedState;
     (void)instance;
-    if (!FMUState || size < sizeof(Instance)) return fmi3Error;
-    memcpy(serializedState, FMUState, sizeof(Instance));
+    if (!s || size < STATE_SIZE) return fmi3Error;
+    memset(p, 0, STATE_TAG_SIZE);
+    memcpy(p, INSTANTIATION_TOKEN, strlen(INSTANTIATION_TOKEN) < STATE_TAG_SIZE ? strlen(INSTANTIATION_TOKEN) : STATE_TAG_SIZE - 1);
+    p += STATE_TAG_SIZE;
+    memcpy(p, &s->m, sizeof(ModelData)); p += sizeof(ModelData);
+    memcpy(p, &s->t0, sizeof(double)); p += sizeof(double);
+    memcpy(p, &s->h, sizeof(double)); p += sizeof(double);
+    memcpy(p, &s->n, sizeof(long long)); p += sizeof(long long);
+    phase = (int)s->phase;
+    memcpy(p, &phase, sizeof(int));
     return fmi3OK;
 }
 
@@ -326,11 +370,36 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
                                    fmi3FMUState *FMUState)
 {
     Instance *c = (Instance *)instance, *s;
-    if (!c || size != sizeof(Instance) || !FMUState) return fmi3Error;
+    int phase, i;
+    char tag[STATE_TAG_SIZE];
+    const fmi3Byte *p = serializedState;
+    if (!c || !FMUState || !serializedState) return fmi3Error;
+    if (size != STATE_SIZE) {
+        logf3(c, fmi3Error, "serialized state has %zu bytes, expected %zu", size, (size_t)STATE_SIZE);
+        return fmi3Error;
+    }
+    memset(tag, 0, sizeof(tag));
+    memcpy(tag, INSTANTIATION_TOKEN, strlen(INSTANTIATION_TOKEN) < STATE_TAG_SIZE ? strlen(INSTANTIATION_TOKEN) : STATE_TAG_SIZE - 1);
+    if (memcmp(p, tag, STATE_TAG_SIZE) != 0) { logf3(c, fmi3Error, "serialized state is from another FMU build"); return fmi3Error; }
+    p += STATE_TAG_SIZE;
     s = *FMUState ? (Instance *)*FMUState : (Instance *)malloc(sizeof(Instance));
     if (!s) return fmi3Error;
-    memcpy(s, serializedState, sizeof(Instance));
-    s->env = c->env; s->log = c->log;
+    memcpy(s, c, sizeof(Instance));  /* identity (name, callbacks) from the receiving instance */
+    memcpy(&s->m, p, sizeof(ModelData)); p += sizeof(ModelData);
+    memcpy(&s->t0, p, sizeof(double)); p += sizeof(double);
+    memcpy(&s->h, p, sizeof(double)); p += sizeof(double);
+    memcpy(&s->n, p, sizeof(long long)); p += sizeof(long long);
+    memcpy(&phase, p, sizeof(int));
+    s->phase = (Phase)phase;
+    for (i = 0; i < N_C + N_S; i++) {
+        if (!isfinite(s->m.alpha[i])) { if (!*FMUState) free(s); logf3(c, fmi3Error, "serialized state is not finite"); return fmi3Error; }
+    }
+    if (phase < ST_INSTANTIATED || phase > ST_TERMINATED || !isfinite(s->m.lambda_m) || !isfinite(s->m.lambda_prev)
+        || model_check_inputs(&s->m, tag, sizeof(tag))) {
+        if (!*FMUState) free(s);
+        logf3(c, fmi3Error, "serialized state is invalid");
+        return fmi3Error;
+    }
     *FMUState = s;
     return fmi3OK;
 }

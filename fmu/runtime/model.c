@@ -288,7 +288,16 @@ int model_initialize(ModelData *m, char *msg, int len)
     lam = steady_lambda(tau[I01], d.mu, d.lambda_f);
     if (!isfinite(lam)) { snprintf(msg, len, "no steady mean inflow for C_T = %g", d.ct); return -1; }
     f = rotor_flow(lam, d.mu, d.lambda_f);
+    if (!isfinite(f.v_t) || !isfinite(f.v_m) || !isfinite(d.mu) || !isfinite(d.lambda_f) || !isfinite(d.ct)) {
+        snprintf(msg, len, "the inputs overflow the non-dimensional state (mu = %g, lambda_f = %g, C_T = %g)", d.mu,
+                 d.lambda_f, d.ct);
+        return -1;
+    }
     steady_states(tau, &f, m->alpha);
+    {
+        int i;
+        for (i = 0; i < N_ALL; i++) if (!isfinite(m->alpha[i])) { snprintf(msg, len, "the steady state is not finite (C_T = %g)", d.ct); return -1; }
+    }
     m->lambda_m = lam;
     m->beta = d.beta;
     m->skew = f.skew; m->v_t = f.v_t; m->v_m = f.v_m; m->mu = d.mu; m->lambda_f = d.lambda_f;
@@ -308,6 +317,10 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
     if (!m->has_prev || m->h_prev <= 0.0) lam_mid = m->lambda_m;
     else lam_mid = m->lambda_m + 0.5 * (h / m->h_prev) * (m->lambda_m - m->lambda_prev);
     f = rotor_flow(lam_mid, mu, lf);
+    if (!isfinite(f.v_t) || !isfinite(f.v_m) || !isfinite(f.x)) {
+        snprintf(msg, len, "the mass flow overflows (mu = %g, lambda_f = %g)", mu, lf);
+        return -1;
+    }
     for (k = 0; k < 2; k++) {
         SetTables t;
         int n;
@@ -382,6 +395,11 @@ int model_step(ModelData *m, double dt, char *msg, int len)
     Nondim d;
     if (model_check_inputs(m, msg, len)) return -1;
     d = nondimensional(m, m->beta);
+    if (!isfinite(d.mu) || !isfinite(d.lambda_f) || !isfinite(d.ct) || !isfinite(d.c_roll) || !isfinite(d.c_pitch)) {
+        snprintf(msg, len, "the inputs overflow the non-dimensional state (mu = %g, lambda_f = %g, C_T = %g)", d.mu,
+                 d.lambda_f, d.ct);
+        return -1;
+    }
     if (d.beta != m->beta) {  /* the wind turned: express the states in the new wind frame */
         rotate_states(m->alpha, rotated, d.beta - m->beta);
         memcpy(m->alpha, rotated, sizeof(rotated));
