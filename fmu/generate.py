@@ -153,7 +153,7 @@ def render_config_h(spec: FmuSpec) -> str:
     c, s = model.cos, model.sin
     n_grid = spec.grid_radii * spec.grid_azimuths
     defs = {
-        "N_C": c.size, "N_S": s.size, "N_GRID": n_grid, "N_PROBE": len(spec.probes),
+        "N_C": c.size, "N_CO": c.n_odd, "N_S": s.size, "N_GRID": n_grid, "N_PROBE": len(spec.probes),
         "N_OUT": n_grid + len(spec.probes), "MAX_POW": max(c.max_power, s.max_power), "I01": c.index_01,
         "I12C": c.states.index((1, 2)) if (1, 2) in c.states else -1,
         "I12S": s.states.index((1, 2)) if (1, 2) in s.states else -1,

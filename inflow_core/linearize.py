@@ -6,7 +6,8 @@ States x = [α_c; α_s] (the NH states of both sets).  Inputs u = [C_T, C_roll, 
 roll advancing side down +, pitch nose up +).  Outputs y = [λ_m, λ_0, λ_1c, λ_1s] and, with a ``FieldMap``, the
 velocities (u, v, w) at its points.  Analytic derivatives of
 
-    α* = M_NH⁻¹ D (τ(u) − V(λ_m) ∘ W),   W = L(X)⁻¹ M_NH α,   λ_m = (2/√3) W_c,(0,1),   X = tan(χ(λ_m, μ, λ_f)/2)
+    α* = M_NH⁻¹ D (τ(u) − V(λ_m) ∘ W),   W = L(X)⁻¹ M_NH α,   X = tan(χ(λ_m, μ, λ_f)/2),
+    λ_m = (2/√3)[L_oo(X)⁻¹ (M_NH α_c)_odd]_(0,1)
 
 including the state dependence of λ_m, V and χ (the nonlinear mass flow and skew, THEORY 2.6, 7.1–7.2), with λ_m
 differentiated implicitly.  A clamped V (MIN_MASS_FLOW) has zero derivative.  Checked against central finite
@@ -95,10 +96,16 @@ def linearize(model: FiniteStateModel, ct: float, cmx: float, cmy: float, mu: fl
                 dv[j][sset.index_01] = part["V_T"][j]
         sets.append({"L": L, "v": v, "w": w, "linv_m": linv_m, "linv_lp_w": linv_lp_w, "E": e, "dv": dv})
     gc = MEAN_INFLOW_GAIN
-    c_val = float(sets[0]["linv_lp_w"][i0])  # e0ᵀ L⁻¹ L' W
+    # λ_m = G e0ᵀ L_oo(X)⁻¹ g, g = (M_NH α_c)_odd (FiniteStateModel.mean_inflow): with y = L_oo⁻¹ g and
+    # c = e0ᵀ L_oo⁻¹ L_oo' y, dλ = G e0ᵀ L_oo⁻¹ (M_NH dα)_odd − G c dX, dX = X_λ dλ + X_μ dμ + X_f dλ_f
+    k = cos.n_odd
+    L_oo = sets[0]["L"][:k, :k]
+    q = np.linalg.solve(L_oo.T, np.eye(k)[i0])  # e0ᵀ L_oo⁻¹
+    y = np.linalg.solve(L_oo, (cos.M_NH @ a_c)[:k])
+    c_val = float(q @ (cos.influence_dx(flow.X)[:k, :k] @ y))
     x_lam, x_mu, x_f = part["X"]
     denom = 1.0 + gc * c_val * x_lam
-    dlam_dalpha_c = gc * sets[0]["linv_m"][i0] / denom
+    dlam_dalpha_c = gc * (q @ cos.M_NH[:k]) / denom
     dlam_dmu = -gc * c_val * x_mu / denom
     dlam_df = -gc * c_val * x_f / denom
 

@@ -14,8 +14,8 @@ Two non-dimensional modes (THEORY conventions):
           time Ωt, velocities over ΩR, loads over ρπR²(ΩR)² and ρπR³(ΩR)².
 
 A useful change of variables (used by the stepper and the steady solution): W := L⁻¹ M_NH α.  Then the equation
-reads L W* ≈ D(τ − V W) for frozen L, the steady state is simply W = V⁻¹ τ, and the momentum mean inflow is
-λ_m = (2/√3) W_(0,1) (THEORY 2.6), which gives λ_m = C_T/(2 V_T) in any steady state.
+reads L W* ≈ D(τ − V W) for frozen L and the steady state is simply W = V⁻¹ τ.  The momentum mean inflow is
+λ_m = (2/√3)[L_oo⁻¹ (M_NH α)_odd]_(0,1) (``mean_inflow``), equal to (2/√3) W_(0,1) = C_T/(2 V_T) in any steady state.
 """
 
 from __future__ import annotations
@@ -331,10 +331,21 @@ class FiniteStateModel:
         return out[0], out[1]
 
     def mean_inflow(self, alpha_c, flow: FlowCoefficients) -> float:
-        """λ_m = (2/√3)[L⁻¹ M_NH α]_(0,1) for the cosine states (THEORY 2.6, 4.4)."""
+        """λ_m = (2/√3)[L_oo⁻¹ (M_NH α)_odd]_(0,1) (THEORY 2.6: Peters–He's (2/√3)[L⁻¹α]_(0,1), on the projection).
+
+        (M_NH α)_odd = α_odd + M_oe a_even is the pressure-weighted projection of the whole on-disk NH inflow onto
+        the odd shapes: what a Peters–He model holds.  In any steady state it equals (L W)_odd = L_oo W_odd, so λ_m
+        is (2/√3) W_(0,1) = C_T/(2 V_T): momentum theory, exactly as THEORY's (2/√3)[L⁻¹ M_NH α]_(0,1).  In transients
+        THEORY's form is not what the field does: after a thrust step its even-state part first pulls λ_m down
+        (below zero for a 10× step with (4, 2): the mass flow collapses to its floor and the inflow runs away to
+        10× its final value), while the on-disk inflow and this form rise monotonically (tests/test_stepper.py).
+        For Peters–He alone (M_NH = I) the two forms are the same.
+        """
         if self.cos.index_01 is None:
             return 0.0
-        w = np.linalg.solve(self.cos.influence(flow.X), self.cos.M_NH @ np.asarray(alpha_c))
+        k = self.cos.n_odd
+        g = (self.cos.M_NH @ np.asarray(alpha_c))[:k]
+        w = np.linalg.solve(self.cos.influence(flow.X)[:k, :k], g)
         return float(MEAN_INFLOW_GAIN * w[self.cos.index_01])
 
     def consistent_mean_inflow(self, alpha_c, mu: float, lambda_f: float, guess: float = 0.0) -> float:

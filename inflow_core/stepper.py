@@ -38,9 +38,9 @@ def _vector(name: str, value, size: int) -> np.ndarray:
 
 GAMMA_SDIRK = 1.0 - 1.0 / math.sqrt(2.0)  # Alexander's 2-stage SDIRK: order 2, L-stable
 
-#: The mean-inflow consistency correction needs e0ᵀL(X)⁻¹L'(X); it multiplies X − X_mid = O(h), so a value up to
-#: this many steps old (an O(8h) change in X) keeps the λ_m error O(h²): second order is kept, and one LU per
-#: step is saved.
+#: The mean inflow needs the row e0ᵀL_oo(X)⁻¹ at the new state's skew; it is refreshed every this many steps and
+#: extrapolated linearly in X in between (the error is O(ΔX²) with ΔX = O(8h)): second order is kept, and an LU
+#: per step is saved.
 CONSISTENCY_REFRESH = 8
 
 
@@ -55,17 +55,19 @@ class CoreState:
     steps: int = 0
     clamp_count: int = 0
     flow: FlowCoefficients | None = field(default=None)
-    #: cached e0ᵀL⁻¹L'(X) at X = consistency_x for the mean-inflow consistency correction (refreshed every
+    #: the mean-inflow functional's row q = e0ᵀ L_oo(X)⁻¹ and its X-derivative at X = consistency_x (refreshed
     #: CONSISTENCY_REFRESH steps; part of the state so that a restored state continues bit for bit)
     consistency_row: np.ndarray | None = None
+    consistency_drow: np.ndarray | None = None
     consistency_x: float = 0.0
     h_prev: float = 0.0  # the previous step's length (the midpoint extrapolation of λ_m scales with h/h_prev)
 
     def copy(self) -> CoreState:
         row = None if self.consistency_row is None else self.consistency_row.copy()
+        drow = None if self.consistency_drow is None else self.consistency_drow.copy()
         return CoreState(
             self.alpha_c.copy(), self.alpha_s.copy(), self.lambda_m, self.lambda_m_prev, self.steps,
-            self.clamp_count, self.flow, row, self.consistency_x, self.h_prev,
+            self.clamp_count, self.flow, row, drow, self.consistency_x, self.h_prev,
         )  # fmt: skip
 
 
@@ -141,8 +143,7 @@ class FixedStepCore:
             lam_mid = st.lambda_m + 0.5 * (h / st.h_prev) * (st.lambda_m - st.lambda_m_prev)
         flow = self.flow_for(lam_mid, mu, lambda_f)
         new_alpha = []
-        w01 = st.lambda_m / MEAN_INFLOW_GAIN
-        L_mid = w_mid = None
+        L_mid = None
         for k, (sset, alpha, tau) in enumerate(zip(self.model.sets, (st.alpha_c, st.alpha_s), (tau_c, tau_s),
                                                    strict=True)):  # fmt: skip
             if sset.size == 0:
@@ -165,49 +166,49 @@ class FixedStepCore:
             f1 = d_tau - dv @ w1  # M_NH α*(stage 1) = D(τ − V W1)
             w2, _ = lapack.dgetrs(lu, piv, base + ((1.0 - GAMMA_SDIRK) * h) * f1 + (GAMMA_SDIRK * h) * d_tau)
             new_alpha.append(sset.M_NH_inv @ (L @ w2))
-            if k == 0 and sset.index_01 is not None:
-                w01 = w2[sset.index_01]
-                L_mid, w_mid = L, w2
-        row, row_x = st.consistency_row, st.consistency_x
-        if self.mode == "rotor":
-            new_lambda = float(MEAN_INFLOW_GAIN * w01)
-            if mu != 0.0 and L_mid is not None:
-                if row is None or st.steps % CONSISTENCY_REFRESH == 0:
-                    row, row_x = self._consistency_row(L_mid, flow.X), flow.X
-                new_lambda = self._consistent_mean_inflow(new_lambda, row, w_mid, flow, mu, lambda_f)
+            if k == 0:
+                L_mid = L
+        row, drow, row_x = st.consistency_row, st.consistency_drow, st.consistency_x
+        if self.mode == "rotor":  # the cosine set always holds (0, 1)
+            if row is None or st.steps % CONSISTENCY_REFRESH == 0:
+                row, drow = self._mean_inflow_rows(L_mid, flow.X)
+                row_x = flow.X
+            g = self.model.cos.M_NH[: self.model.cos.n_odd] @ new_alpha[0]  # (M_NH α_c)_odd
+            new_lambda = self._mean_inflow(row, drow, row_x, g, flow, mu, lambda_f)
         else:
             new_lambda = st.lambda_m
         if not (np.isfinite(new_alpha[0]).all() and np.isfinite(new_alpha[1]).all() and math.isfinite(new_lambda)):
             raise InflowConfigError("the step produced non-finite states; check the inputs")
         self.state = CoreState(
             new_alpha[0], new_alpha[1], new_lambda, st.lambda_m, st.steps + 1, st.clamp_count + flow.clamped, flow,
-            row, row_x, h,
+            row, drow, row_x, h,
         )  # fmt: skip
         return self.state
 
-    def _consistency_row(self, L_mid: np.ndarray, x: float) -> np.ndarray:
-        """e0ᵀ L(X)⁻¹ L'(X) for the (0,1) row of the cosine set."""
+    def _mean_inflow_rows(self, L_mid: np.ndarray, x: float) -> tuple[np.ndarray, np.ndarray]:
+        """q = e0ᵀ L_oo(X)⁻¹ and dq/dX = −q L_oo'(X) L_oo(X)⁻¹ for the (0,1) row (``model.mean_inflow``)."""
         cos = self.model.cos
-        e0 = np.zeros(cos.size)
-        e0[cos.index_01] = 1.0
-        lu, piv, info = lapack.dgetrf(L_mid)
+        k = cos.n_odd
+        lu, piv, info = lapack.dgetrf(L_mid[:k, :k])
         if info != 0:
-            raise InflowConfigError(f"influence matrix is singular at X = {x!r}")
-        row, _ = lapack.dgetrs(lu, piv, e0, trans=1)  # e0ᵀ L⁻¹
-        return row @ cos.influence_dx(x)
+            raise InflowConfigError(f"odd influence block is singular at X = {x!r}")
+        e0 = np.zeros(k)
+        e0[cos.index_01] = 1.0
+        q, _ = lapack.dgetrs(lu, piv, e0, trans=1)
+        t = q @ cos.influence_dx(x)[:k, :k]
+        dq, _ = lapack.dgetrs(lu, piv, t, trans=1)
+        return q, -dq
 
-    def _consistent_mean_inflow(self, lam0, row, w_mid, flow_mid, mu, lambda_f) -> float:
-        """λ_m at the new state with L at its own skew: λ = (2/√3)[L(X(λ))⁻¹ M_NH α]_(0,1) (THEORY 2.6, 7.2).
-
-        W2 = L(X_mid)⁻¹ M_NH α is exact at X_mid; to first order in X − X_mid = O(h),
-        [L(X)⁻¹ b]_0 = W2_0 − (X − X_mid) e0ᵀ L⁻¹ L'(X_mid) W2, leaving an O(h²) error (second order kept).
-        The scalar equation λ = (2/√3)(W2_0 − (X(λ) − X_mid) c) is solved by two Newton steps (X is smooth in λ).
-        """
-        c = float(row @ w_mid)
-        w0 = lam0 / MEAN_INFLOW_GAIN
-        lam = lam0
+    def _mean_inflow(self, row, drow, row_x, g, flow_mid, mu, lambda_f) -> float:
+        """λ_m of the new state (``model.mean_inflow``) with L_oo at the state's own skew (THEORY 2.6, 7.2):
+        λ = (2/√3) q(X(λ))·g, g = (M_NH α)_odd, with q(X) = q(X_r) + (X − X_r) q'(X_r) — X − X_r = O(h) (X_r is at
+        most CONSISTENCY_REFRESH steps old), so second order is kept; exact where X is constant (hover, axial).
+        The scalar equation is solved by two Newton steps from the midpoint skew."""
+        a = float(row @ g)
+        b = float(drow @ g)
+        lam = MEAN_INFLOW_GAIN * (a + (flow_mid.X - row_x) * b)
         for _ in range(2):
             x, dx = self.model.skew_parameter(lam, mu, lambda_f)
-            g = lam - MEAN_INFLOW_GAIN * (w0 - (x - flow_mid.X) * c)
-            lam -= g / (1.0 + MEAN_INFLOW_GAIN * c * dx)
+            res = lam - MEAN_INFLOW_GAIN * (a + (x - row_x) * b)
+            lam -= res / (1.0 - MEAN_INFLOW_GAIN * b * dx)
         return lam

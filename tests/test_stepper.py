@@ -112,6 +112,25 @@ def test_hover_loading_step_settles_to_momentum_theory():
     assert core.state.clamp_count == 0
 
 
+@pytest.mark.parametrize(("odd", "even"), [(4, 2), (6, 4), (12, 8)])
+def test_tenfold_thrust_step_in_hover_raises_the_mean_inflow_monotonically(odd, even):
+    """C_T 0.001 → 0.01 in hover: λ_m rises monotonically to sqrt(C_T/2) with no clamp.
+
+    This guards the mean-inflow definition (FiniteStateModel.mean_inflow).  With THEORY's (2/√3)[L⁻¹ M_NH α]_(0,1)
+    the even states first pull λ_m down: measured with (4, 2), λ_m reached −0.006, the mass flow hit its floor 179
+    times and λ_m overshot to 0.45 (6.4× the final 0.0707); (12, 8) overshot by 3.5 %.  A 1e-12 allowance per step
+    for rounding near the end (λ_m ≈ 0.07, cond(L) ≈ 4e6 for (12, 8): see the hover step test above).
+    """
+    m = FiniteStateModel(odd, even)
+    core = FixedStepCore(m, 0.25)
+    core.initialize_steady(*m.tau_from_rotor_coefficients(0.001))
+    tau = m.tau_from_rotor_coefficients(0.01)
+    history = np.array([core.step(*tau).lambda_m for _ in range(4000)])
+    assert np.all(np.diff(history) >= -1e-12)
+    assert history[-1] == pytest.approx(math.sqrt(0.005), rel=1e-9)  # 1000 rad: settled to the rounding floor
+    assert core.state.clamp_count == 0
+
+
 def test_second_order_convergence_against_a_tight_ode_solution():
     """Forward flight (μ = 0.2, χ changing with λ_m), loading step from a trimmed state: the error at t = 4 falls by
     4 each time the step halves (order 2), against solve_ivp (Radau, rtol 1e-10) of the continuous equations."""
@@ -130,13 +149,15 @@ def test_second_order_convergence_against_a_tight_ode_solution():
     big_t = 4.0
     ref = solve_ivp(rhs, (0, big_t), np.concatenate([a0c, a0s]), method="Radau", rtol=1e-10, atol=1e-13).y[:, -1]
     errs = []
-    for h in (0.2, 0.1, 0.05):
+    for h in (0.1, 0.05, 0.025):
         core = FixedStepCore(m, h)
         core.state.alpha_c, core.state.alpha_s, core.state.lambda_m = a0c.copy(), a0s.copy(), l0
         st = _run(core, tc, ts, int(round(big_t / h)), mu, lf)
         errs.append(np.max(np.abs(np.concatenate([st.alpha_c, st.alpha_s]) - ref)))
     ratios = [errs[0] / errs[1], errs[1] / errs[2]]
-    assert all(3.5 < r < 4.6 for r in ratios), ratios  # 4 = 2² within the asymptotic range
+    # 4 = 2² in the asymptotic range, which starts near h = 0.1 here: the mean-inflow row is extrapolated in X over
+    # up to 8 steps, an O((8h)²) term that is not yet small at h = 0.2 (ratio 3.46 there)
+    assert all(3.5 < r < 4.6 for r in ratios), ratios
 
 
 def test_vortex_ring_and_windmill_states_stay_finite_and_count_clamps():
@@ -167,14 +188,16 @@ def test_rotor_mode_full_truncation_stays_bounded(omega_dt, mu, lambda_f):
     a0 = np.max(np.abs(core.state.alpha_c))
     a1, _, lam1, _ = m.steady_rotor(*tau, mu, lambda_f)
     scale = max(a0, np.max(np.abs(a1)))
-    steps = int(200 / omega_dt) if omega_dt >= 1 else 600
+    # 400 rad: the slowest hover mode of (12, 8) decays as exp(−0.055 t) (eigenvalues of linearize's A), so the
+    # λ_m error is 5e-4 at 100 rad, 2e-6 at 200 and 4e-11 at 400 (measured)
+    steps = int(400 / omega_dt) if omega_dt >= 1 else 600
     peak = 0.0
     for _ in range(steps):
         st = core.step(*tau, mu, lambda_f)
         peak = max(peak, np.max(np.abs(st.alpha_c)))
     assert np.all(np.isfinite(st.alpha_c)) and math.isfinite(st.lambda_m)
     assert peak < 10 * scale  # no growth: a blow-up would pass this by orders of magnitude
-    if omega_dt >= 1.5:  # 200 rad is many time constants K/V here: the new trim is reached
+    if omega_dt >= 1.5:  # the new trim is reached
         assert st.lambda_m == pytest.approx(lam1, rel=1e-6)
 
 

@@ -308,9 +308,9 @@ int model_initialize(ModelData *m, char *msg, int len)
 /* one internal step of length h = Omega dt in rotor time (inflow_core.stepper.FixedStepCore.step) */
 static int core_step(ModelData *m, const double *tau, double mu, double lf, double h, char *msg, int len)
 {
-    double lam_mid, w01 = m->lambda_m / MEAN_INFLOW_GAIN, new_lambda;
+    double lam_mid, new_lambda;
     static const double gam = GAMMA_SDIRK;
-    double L[N_MAX * N_MAX], S[N_MAX * N_MAX], dv[N_MAX * N_MAX], Lmid[N_C * N_C], w_mid[N_C];
+    double L[N_MAX * N_MAX], S[N_MAX * N_MAX], dv[N_MAX * N_MAX], Lmid[N_C * N_C];
     double v[N_MAX], base[N_MAX], dtau[N_MAX], w1[N_MAX], f1[N_MAX], w2[N_MAX], lw[N_MAX], next[N_ALL];
     int piv[N_MAX], k, i, j, info;
     Flow f;
@@ -343,36 +343,49 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         lu_solve(n, S, piv, w2);
         matvec(n, L, w2, lw);
         matvec(n, t.mnh_inv, lw, next + k * N_C);
-        if (k == 0) { w01 = w2[I01]; memcpy(Lmid, L, sizeof(double) * N_C * N_C); memcpy(w_mid, w2, sizeof(w_mid)); }
+        if (k == 0) memcpy(Lmid, L, sizeof(double) * N_C * N_C);
     }
-    new_lambda = MEAN_INFLOW_GAIN * w01;
-    if (mu != 0.0) {
-        double c = 0.0, w0, lam;
+    /* lambda_m = G [L_oo(X)^-1 (M_NH alpha_c)_odd]_(0,1) at the new state's own skew (FiniteStateModel.mean_inflow,
+     * FixedStepCore._mean_inflow): the row q = e0^T L_oo^-1 and dq/dX are refreshed every CONSISTENCY_REFRESH
+     * steps and extrapolated linearly in X between refreshes; two Newton steps on lambda = G q(X(lambda)) g */
+    {
+        double g[N_CO], a = 0.0, b = 0.0, lam;
         int it;
+        SetTables t;
+        set_tables(0, &t);
         if (!m->have_row || m->steps % CONSISTENCY_REFRESH == 0) {
-            double dL[N_C * N_C], e0[N_C];
-            memcpy(S, Lmid, sizeof(double) * N_C * N_C);
-            if (lu_factor(N_C, S, piv)) { snprintf(msg, len, "influence matrix singular at X = %g", f.x); return -1; }
-            memset(e0, 0, sizeof(e0));
-            e0[I01] = 1.0;
-            lu_solve_transposed(N_C, S, piv, e0);
-            { SetTables t; set_tables(0, &t); influence(&t, f.x, dL, 1); }
-            for (j = 0; j < N_C; j++) {
-                double s = 0.0;
-                for (i = 0; i < N_C; i++) s += e0[i] * dL[i * N_C + j];
-                m->row[j] = s;
+            double loo[N_CO * N_CO], dL[N_C * N_C], tq[N_CO];
+            for (i = 0; i < N_CO; i++) for (j = 0; j < N_CO; j++) loo[i * N_CO + j] = Lmid[i * N_C + j];
+            if (lu_factor(N_CO, loo, piv)) {
+                snprintf(msg, len, "odd influence block singular at X = %g", f.x);
+                return -1;
             }
+            memset(m->row, 0, sizeof(m->row));
+            m->row[I01] = 1.0;
+            lu_solve_transposed(N_CO, loo, piv, m->row);
+            influence(&t, f.x, dL, 1);
+            for (j = 0; j < N_CO; j++) {
+                double s = 0.0;
+                for (i = 0; i < N_CO; i++) s += m->row[i] * dL[i * N_C + j];
+                tq[j] = s;
+            }
+            lu_solve_transposed(N_CO, loo, piv, tq);
+            for (j = 0; j < N_CO; j++) m->drow[j] = -tq[j];
             m->row_x = f.x;
             m->have_row = 1;
         }
-        for (i = 0; i < N_C; i++) c += m->row[i] * w_mid[i];
-        w0 = new_lambda / MEAN_INFLOW_GAIN;
-        lam = new_lambda;
+        for (i = 0; i < N_CO; i++) {
+            double s = 0.0;
+            for (j = 0; j < N_C; j++) s += t.mnh[i * N_C + j] * next[j];
+            g[i] = s;
+        }
+        for (i = 0; i < N_CO; i++) { a += m->row[i] * g[i]; b += m->drow[i] * g[i]; }
+        lam = MEAN_INFLOW_GAIN * (a + (f.x - m->row_x) * b);
         for (it = 0; it < 2; it++) {
-            double x, dx, g;
+            double x, dx, res;
             skew_parameter(lam, mu, lf, &x, &dx);
-            g = lam - MEAN_INFLOW_GAIN * (w0 - (x - f.x) * c);
-            lam -= g / (1.0 + MEAN_INFLOW_GAIN * c * dx);
+            res = lam - MEAN_INFLOW_GAIN * (a + (x - m->row_x) * b);
+            lam -= res / (1.0 - MEAN_INFLOW_GAIN * b * dx);
         }
         new_lambda = lam;
     }

@@ -1,7 +1,7 @@
 /* rotor-inflow FMU: the finite-state inflow model in C (no FMI here; the FMI glue is in fmi2.c / fmi3.c).
  *
  * The same equations and scheme as the numpy core (inflow_core.model, stepper, outputs; THEORY 2.6, 4.4, 12):
- * NH states per set, SDIRK2 in W = L^-1 M_NH alpha, midpoint-extrapolated mean inflow, consistency correction.
+ * NH states per set, SDIRK2 in W = L^-1 M_NH alpha, midpoint-extrapolated mean inflow on the odd projection.
  * Sizes and tables come from the generated config.h and model_data.c.  All state lives in ModelInstance. */
 #ifndef ROTOR_INFLOW_MODEL_H
 #define ROTOR_INFLOW_MODEL_H
@@ -19,7 +19,7 @@ typedef struct {
     double alpha[N_C + N_S];
     double lambda_m, lambda_prev, h_prev;
     int has_prev;
-    double row[N_C], row_x;
+    double row[N_CO], drow[N_CO], row_x;  /* mean-inflow row e0^T L_oo^-1 and its X-derivative */
     int have_row;
     double beta;           /* wind azimuth of the states [rad] */
     long steps;
