@@ -4,6 +4,7 @@ modelDescription.xml (FMI 3.0), and stubs for the FMI functions this FMU does no
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -18,6 +19,16 @@ from inflow_core.errors import InflowConfigError
 from inflow_core.model import MEAN_INFLOW_GAIN, MIN_MASS_FLOW, FiniteStateModel
 from inflow_core.outputs import BLEND_EPS, BLEND_GAIN, BLEND_OUTBOARD, FieldMap
 from inflow_core.stepper import CONSISTENCY_REFRESH, GAMMA_SDIRK
+
+from .wake_tables import (
+    WAKE_AZIMUTHS,
+    WAKE_DTAN,
+    WAKE_SKEW_MAX_DEG,
+    WAKE_SKEW_NODES,
+    wake_levels,
+    wake_probe_points,
+    wake_tables,
+)
 
 VR = {
     "time": 0, "rotor_speed": 1, "air_density": 2, "freestream_x": 3, "freestream_y": 4, "freestream_z": 5,
@@ -53,6 +64,10 @@ class FmuSpec:
     grid_azimuths: int = 8
     default_rotor_speed: float = 33.93  # [rad/s] AH-1S, 324 rpm
     probes: tuple[Probe, ...] = field(default_factory=tuple)
+    #: wake probes (z > 0): history of states and loads sampled every wake_sample_s, holding delays up to
+    #: wake_history_s (longer delays are held there and counted); see wake_tables
+    wake_sample_s: float | None = None  # None: the smallest multiple of step_s from 5 ms
+    wake_history_s: float = 1.5
 
     def __post_init__(self) -> None:
         if self.odd < 1:
@@ -68,11 +83,15 @@ class FmuSpec:
             seen.add(p.name)
             if not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
                 raise InflowConfigError(f"probe {p.name!r} has a non-finite position")
-            if p.z > 0:
-                raise InflowConfigError(
-                    f"probe {p.name!r} at z = {p.z} m lies below the disk; this FMU gives the field on and above the "
-                    "disk (z <= 0); wake probes need the time-domain wake with sideslip, not yet in the FMU"
-                )
+        if self.wake_sample_s is None:
+            object.__setattr__(self, "wake_sample_s", self.step_s * math.ceil(0.005 / self.step_s - 1e-9))
+        ratio = self.wake_sample_s / self.step_s if math.isfinite(self.wake_sample_s) else 0.0
+        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-9:
+            raise InflowConfigError(
+                f"wake_sample_s = {self.wake_sample_s!r} s must be a whole multiple of step_s = {self.step_s!r} s"
+            )
+        if not (math.isfinite(self.wake_history_s) and self.wake_history_s >= self.wake_sample_s):
+            raise InflowConfigError(f"wake_history_s must be finite and >= wake_sample_s, got {self.wake_history_s!r}")
 
     def manifest(self) -> dict:
         d = asdict(self)
@@ -107,12 +126,20 @@ def grid_points(spec: FmuSpec) -> np.ndarray:
 
 
 def output_points(spec: FmuSpec) -> np.ndarray:
-    """Grid then probes, over R, hub frame (= rotor frame of THEORY with x to the nose)."""
-    probes = np.array([[p.x, p.y, p.z] for p in spec.probes]).reshape(-1, 3) / spec.radius_m
+    """Grid then the probes on and above the disk, over R, hub frame (= rotor frame of THEORY with x to the nose);
+    the probes below the disk are the wake's (``wake_tables``)."""
+    probes = np.array([[p.x, p.y, p.z] for p in spec.probes if p.z <= 0]).reshape(-1, 3) / spec.radius_m
     return np.vstack([grid_points(spec), probes])
 
 
+def probe_slots(spec: FmuSpec) -> tuple[list[int], list[int]]:
+    """Indices into the spec's probe list of the field probes (z <= 0) and of the wake probes (z > 0)."""
+    return ([i for i, p in enumerate(spec.probes) if p.z <= 0], [i for i, p in enumerate(spec.probes) if p.z > 0])
+
+
+@functools.lru_cache(maxsize=4)
 def tables(spec: FmuSpec) -> dict[str, np.ndarray]:
+    """The generated tables (cached per spec: the wake tables take ~20 ms per tabulated point; do not mutate)."""
     model = FiniteStateModel(spec.odd, spec.even)
     pts = output_points(spec)
     fmap = FieldMap(model, pts, downstream=False)
@@ -135,6 +162,11 @@ def tables(spec: FmuSpec) -> dict[str, np.ndarray]:
     t["T_OUT_X"] = pts[:, 0]
     t["T_OUT_Y"] = pts[:, 1]
     t["T_OUT_ETA"] = fmap.eta
+    field_slots, wake_slots = probe_slots(spec)
+    t["T_PROBE_SLOT"] = np.array(field_slots or [0], dtype=np.int32)
+    t["T_WAKE_SLOT"] = np.array(wake_slots or [0], dtype=np.int32)
+    if wake_slots:
+        t.update(wake_tables(model, wake_probe_points(spec)))
     return t
 
 
@@ -152,9 +184,14 @@ def render_config_h(spec: FmuSpec) -> str:
     model = FiniteStateModel(spec.odd, spec.even)
     c, s = model.cos, model.sin
     n_grid = spec.grid_radii * spec.grid_azimuths
+    field_slots, wake_slots = probe_slots(spec)
+    sample_steps = int(round(spec.wake_sample_s / spec.step_s))
     defs = {
         "N_C": c.size, "N_CO": c.n_odd, "N_S": s.size, "N_GRID": n_grid, "N_PROBE": len(spec.probes),
-        "N_OUT": n_grid + len(spec.probes), "MAX_POW": max(c.max_power, s.max_power), "I01": c.index_01,
+        "N_OUT": n_grid + len(field_slots), "N_WAKE": len(wake_slots), "WAKE_DIM": max(len(wake_slots), 1),
+        "WAKE_N_CHI": WAKE_SKEW_NODES, "WAKE_N_BETA": WAKE_AZIMUTHS,
+        "WAKE_SAMPLE_STEPS": sample_steps, "WAKE_LEVELS": wake_levels(spec) if wake_slots else 1,
+        "MAX_POW": max(c.max_power, s.max_power), "I01": c.index_01,
         "I12C": c.states.index((1, 2)) if (1, 2) in c.states else -1,
         "I12S": s.states.index((1, 2)) if (1, 2) in s.states else -1,
         "CONSISTENCY_REFRESH": CONSISTENCY_REFRESH,
@@ -165,6 +202,8 @@ def render_config_h(spec: FmuSpec) -> str:
         "BLEND_GAIN": BLEND_GAIN, "BLEND_EPS": BLEND_EPS, "BLEND_OUTBOARD": BLEND_OUTBOARD,
         "TAU_CT": math.sqrt(3.0) / 4.0, "TAU_MOMENT": 0.5 * math.sqrt(7.5), "BUILD_RADIUS": spec.radius_m,
         "FIXED_STEP": spec.step_s, "DEFAULT_ROTOR_SPEED": spec.default_rotor_speed,
+        "WAKE_DTAN": WAKE_DTAN, "WAKE_CHI_MAX": math.radians(WAKE_SKEW_MAX_DEG),
+        "WAKE_SAMPLE_S": spec.wake_sample_s, "WAKE_HISTORY_S": spec.wake_history_s,
     }  # fmt: skip
     lines = ["/* generated by rotor_inflow_fmu.generate: do not edit */", "#ifndef ROTOR_INFLOW_CONFIG_H",
              "#define ROTOR_INFLOW_CONFIG_H", ""]  # fmt: skip

@@ -18,7 +18,8 @@ from inflow_core.model import FiniteStateModel
 from inflow_core.outputs import FieldMap
 from inflow_core.stepper import FixedStepCore
 
-from .generate import FmuSpec, output_points
+from .generate import FmuSpec, output_points, probe_slots, tables
+from .wake_tables import WAKE_AZIMUTHS, WAKE_DTAN, WAKE_SKEW_DEG, WAKE_SKEW_MAX_DEG, wake_levels
 
 INPUTS = ("rotor_speed", "air_density", "freestream_x", "freestream_y", "freestream_z", "thrust", "roll_moment",
           "pitch_moment")  # fmt: skip
@@ -50,6 +51,20 @@ class ReferenceFmu:
         self.inputs.update(rotor_speed=spec.default_rotor_speed, air_density=1.225)
         self.beta = 0.0
         self.n_grid = spec.grid_radii * spec.grid_azimuths
+        self.field_slots, self.wake_slots = probe_slots(spec)
+        if self.wake_slots:
+            t = tables(spec)
+            self.n_all = self.model.cos.size + self.model.sin.size
+            n_w = len(self.wake_slots)
+            self.t_bc = t["T_WAKE_BC"].reshape(n_w, WAKE_SKEW_DEG.size, WAKE_AZIMUTHS, 2, 3, self.n_all)
+            self.t_d = t["T_WAKE_D"].reshape(4, n_w, self.n_all)
+            self.t_wd = (t["T_WD_X"], t["T_WD_Y"], t["T_WD_ETA"], t["T_WAKE_Z"])
+            d_points = np.column_stack(self.t_wd[:2] + (-self.t_wd[3],))  # d = −a
+            self.dmap = FieldMap(self.model, d_points, downstream=False)
+            self.levels = wake_levels(spec)
+            self.sample_steps = int(round(spec.wake_sample_s / spec.step_s))
+        self.steps = 0
+        self.wake_clamps = 0
 
     def _nondim(self, beta_keep: float):
         i, r = self.inputs, self.spec.radius_m
@@ -70,6 +85,25 @@ class ReferenceFmu:
         mu, lf, beta, tau = self._nondim(0.0)
         self.core.initialize_steady(*tau, mu, lf)
         self.beta = beta
+        self.steps, self.wake_clamps = 0, 0
+        self.tau_hub = np.concatenate(rotate_states(self.model, *tau, -beta))
+        if self.wake_slots:  # a trimmed start: held for all past time
+            self.hist_x = np.tile(self._hub_states(self.core.state.alpha_c, self.core.state.alpha_s), (self.levels, 1))
+            self.hist_tau = np.tile(self.tau_hub, (self.levels, 1))
+            self.hist_count = self.levels
+        self._update_wake()
+
+    def _update_wake(self) -> None:
+        """The wake probes at the communication point (the C runtime evaluates them once per doStep, where its
+        clamps are counted)."""
+        if not self.wake_slots:
+            return
+        st = self.core.state
+        self.wake_uvw = self._wake(self._hub_states(st.alpha_c, st.alpha_s), st.flow)
+
+    def _hub_states(self, a_c, a_s) -> np.ndarray:
+        c, s = rotate_states(self.model, a_c, a_s, -self.beta)
+        return np.concatenate([c, -s if self.sense < 0 else s])
 
     def do_step(self, comm_step: float) -> None:
         steps = int(round(comm_step / self.spec.step_s))
@@ -80,6 +114,14 @@ class ReferenceFmu:
                 st.alpha_c, st.alpha_s = rotate_states(self.model, st.alpha_c, st.alpha_s, beta - self.beta)
                 self.beta = beta
             self.core.step(*tau, mu, lf, h=self.inputs["rotor_speed"] * self.spec.step_s)
+            self.steps += 1
+            self.tau_hub = np.concatenate(rotate_states(self.model, *tau, -self.beta))
+            if self.wake_slots and self.steps % self.sample_steps == 0:
+                slot = self.hist_count % self.levels
+                self.hist_x[slot] = self._hub_states(self.core.state.alpha_c, self.core.state.alpha_s)
+                self.hist_tau[slot] = self.tau_hub
+                self.hist_count += 1
+        self._update_wake()
 
     def outputs(self) -> dict[str, np.ndarray | float]:
         st = self.core.state
@@ -95,9 +137,68 @@ class ReferenceFmu:
         yv = self.fmap._stacked @ np.concatenate([a_c, a_s])
         lam = yv[:n] + wmd * (yv[n : 2 * n] - yv[:n])
         scale = self.inputs["rotor_speed"] * self.spec.radius_m
-        probes = np.column_stack([yv[2 * n : 3 * n], yv[3 * n :], lam])[self.n_grid :] * scale
+        probes = np.zeros((len(self.spec.probes), 3))
+        probes[self.field_slots] = np.column_stack([yv[2 * n : 3 * n], yv[3 * n :], lam])[self.n_grid :] * scale
+        if self.wake_slots:
+            probes[self.wake_slots] = self.wake_uvw * scale
         return {
             "lambda_0": l0, "lambda_1c": l1c, "lambda_1s": l1s, "mean_inflow": st.lambda_m, "wake_skew": skew,
             "mass_flow": st.flow.V_m, "disk_inflow": lam[: self.n_grid] * scale, "probes": probes,
-            "clamp_count": st.clamp_count,
+            "clamp_count": st.clamp_count + self.wake_clamps,
         }  # fmt: skip
+
+    # ---- wake probes (wake_tables; the C runtime's wake_outputs) ----
+    def _adjoint_hub(self, tau_hm: np.ndarray, flow) -> np.ndarray:
+        """Λ = M_NH⁻¹ L(X) V⁻¹ S τ per set in the wind frame, returned in the hub frame (THEORY 5.2)."""
+        m, nc = self.model, self.model.cos.size
+        wc, ws = rotate_states(m, tau_hm[:nc], tau_hm[nc:], self.beta)
+        lam = [s_.M_NH_inv @ (s_.influence(flow.X) @ (s_.S * w / s_.v_vector(flow))) if s_.size else w
+               for s_, w in ((m.cos, wc), (m.sin, ws))]  # fmt: skip
+        return self._hub_states(*lam)
+
+    def _delayed(self, now: np.ndarray, hist: np.ndarray, back: float) -> np.ndarray:
+        age0 = (self.steps % self.sample_steps) * self.spec.step_s
+        if back <= age0:
+            f = back / age0 if age0 > 0 else 0.0
+            a, b = now, hist[(self.hist_count - 1) % self.levels]
+        else:
+            k = (back - age0) / self.spec.wake_sample_s
+            lo = min(math.floor(k), self.levels - 2)
+            f = min(k - lo, 1.0)
+            a, b = hist[(self.hist_count - 1 - lo) % self.levels], hist[(self.hist_count - 2 - lo) % self.levels]
+        return (1.0 - f) * a + f * b
+
+    def _wake(self, hub: np.ndarray, flow) -> np.ndarray:
+        lam_now = self._adjoint_hub(self.tau_hub, flow)
+        chi = flow.skew_rad
+        chi_max = math.radians(WAKE_SKEW_MAX_DEG)
+        if chi > chi_max:
+            chi = chi_max
+            self.wake_clamps += 1
+        u = math.tan(chi) / WAKE_DTAN
+        i = min(math.floor(u), WAKE_SKEW_DEG.size - 2)
+        fc = u - i
+        bh = math.atan2(self.sense * math.sin(self.beta), math.cos(self.beta)) % (2 * math.pi)
+        u = bh / (2 * math.pi / WAKE_AZIMUTHS)
+        j = math.floor(u)
+        fb = u - j
+        j, j1 = j % WAKE_AZIMUTHS, (j + 1) % WAKE_AZIMUTHS
+        x_d, y_d, eta_d, z = self.t_wd
+        cb, sb = math.cos(self.beta), math.sin(self.beta)
+        ym = self.sense * y_d
+        w_d = self.dmap.md_weight_at(x_d * cb + ym * sb, -x_d * sb + ym * cb, flow.skew_rad)
+        out = np.zeros((len(self.wake_slots), 3))
+        for p in range(len(self.wake_slots)):
+            back = z[p] / math.cos(chi) / (flow.V_T * self.inputs["rotor_speed"])
+            if back > self.spec.wake_history_s:
+                back = self.spec.wake_history_s
+                self.wake_clamps += 1
+            xd = self._delayed(hub, self.hist_x, back)
+            lam_d = self._adjoint_hub(self._delayed(self.tau_hub, self.hist_tau, back), flow)
+            t = self.t_bc[p]
+            rows = ((1 - fc) * (1 - fb) * t[i, j] + (1 - fc) * fb * t[i, j1] + fc * (1 - fb) * t[i + 1, j]
+                    + fc * fb * t[i + 1, j1])  # fmt: skip
+            v = rows[0] @ xd + rows[1] @ lam_d
+            yd = self.t_d[:, p] @ lam_now
+            out[p] = v - np.array([yd[2], yd[3], yd[0] + w_d[p] * (yd[1] - yd[0])])
+        return out

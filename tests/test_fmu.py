@@ -15,7 +15,9 @@ from rotor_inflow_fmu.build import build_fmu
 from rotor_inflow_fmu.generate import VR, VR_PROBE0, FmuSpec, Probe
 from rotor_inflow_fmu.reference import ReferenceFmu
 
-PROBES = (Probe("wing", 1.0, 2.0, -0.5), Probe("fwd", 5.0, 0.0, -1.0))
+# two probes above the disk and a wake probe below it, aft (the horizontal tail's place): in the manoeuvre's
+# forward flight the wake reaches it
+PROBES = (Probe("wing", 1.0, 2.0, -0.5), Probe("tail", -7.0, 0.3, 1.0), Probe("fwd", 5.0, 0.0, -1.0))
 OUTS = ["lambda_0", "lambda_1c", "lambda_1s", "mean_inflow", "wake_skew", "mass_flow"]
 
 
@@ -78,7 +80,8 @@ def _run_against_reference(spec, path, sense=1.0, duration=20.0, comm=0.02):
             worst = max(worst, np.max(np.abs(got - want) / np.maximum(np.abs(want), 1e-3)))
             disk = np.array(fmu.getFloat64([VR["disk_inflow"]], 64))
             worst = max(worst, np.max(np.abs(disk - o["disk_inflow"])) / np.max(np.abs(o["disk_inflow"])))
-            probes = np.array(fmu.getFloat64(list(range(VR_PROBE0, VR_PROBE0 + 6)))).reshape(2, 3)
+            n_p = len(spec.probes)
+            probes = np.array(fmu.getFloat64(list(range(VR_PROBE0, VR_PROBE0 + 3 * n_p)))).reshape(n_p, 3)
             worst = max(worst, np.max(np.abs(probes - o["probes"])) / np.max(np.abs(o["probes"])))
     fmu.terminate()
     fmu.freeInstance()

@@ -12,6 +12,7 @@ typedef enum { ST_INSTANTIATED, ST_INITIALIZATION, ST_STEP, ST_TERMINATED } Phas
 
 typedef struct {
     ModelData m;
+    ModelData scratch;   /* doStep's backup and the initialisation preview: off the stack (the wake history) */
     Phase phase;
     double t0, h;
     long long n;  /* time = t0 + n h */
@@ -145,14 +146,14 @@ fmi2Status fmi2Reset(fmi2Component comp)
 fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
     Instance *c = (Instance *)comp;
-    ModelData preview, *src;
+    ModelData *src;
     size_t i;
     char msg[256];
     if (!c) return fmi2Error;
     src = &c->m;
     if (c->phase == ST_INITIALIZATION) {  /* the initial unknowns: the steady state of the inputs set so far */
-        preview = c->m;
-        if (model_initialize(&preview, msg, sizeof(msg)) == 0) src = &preview;
+        c->scratch = c->m;
+        if (model_initialize(&c->scratch, msg, sizeof(msg)) == 0) src = &c->scratch;
     }
     for (i = 0; i < nvr; i++) {
         size_t count;
@@ -379,11 +380,12 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
         return fmi2Error;
     }
     {
-        ModelData before = c->m;  /* a failed doStep leaves the instance as it was at the communication point */
+        /* a failed doStep leaves the instance as it was at the communication point (model.h: MODEL_PREFIX) */
+        memcpy(&c->scratch, &c->m, MODEL_PREFIX);
         for (k = 0; k < steps; k++) {
             if (model_step(&c->m, c->h, msg, sizeof(msg))) {
                 log_fmi2(c, fmi2Error, "doStep at t = %.17g: %s", now2(c) + (double)k * c->h, msg);
-                c->m = before;
+                memcpy(&c->m, &c->scratch, MODEL_PREFIX);
                 return fmi2Error;
             }
         }

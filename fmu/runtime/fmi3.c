@@ -13,6 +13,7 @@ typedef enum { ST_INSTANTIATED, ST_INITIALIZATION, ST_STEP, ST_TERMINATED } Phas
 
 typedef struct {
     ModelData m;
+    ModelData scratch;   /* doStep's backup and the initialisation preview: off the stack (the wake history) */
     Phase phase;
     double t0, h;
     long long n;   /* internal steps since t0: time = t0 + n h (no drift) */
@@ -216,11 +217,12 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
         return fmi3Error;
     }
     {
-        ModelData before = c->m;  /* a failed doStep leaves the instance as it was at the communication point */
+        /* a failed doStep leaves the instance as it was at the communication point (model.h: MODEL_PREFIX) */
+        memcpy(&c->scratch, &c->m, MODEL_PREFIX);
         for (k = 0; k < steps; k++) {
             if (model_step(&c->m, c->h, msg, sizeof(msg))) {
                 logf3(c, fmi3Error, "doStep at t = %.17g: %s", current_time(c) + (double)k * c->h, msg);
-                c->m = before;
+                memcpy(&c->m, &c->scratch, MODEL_PREFIX);
                 return fmi3Error;
             }
         }
@@ -236,15 +238,14 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                           size_t nValueReferences, fmi3Float64 values[], size_t nValues)
 {
     Instance *c = (Instance *)instance;
-    ModelData preview;
     ModelData *src;
     size_t i, k = 0;
     char msg[256];
     if (!c) return fmi3Error;
     src = &c->m;
     if (c->phase == ST_INITIALIZATION) {  /* the initial unknowns: the steady state of the inputs set so far */
-        preview = c->m;
-        if (model_initialize(&preview, msg, sizeof(msg)) == 0) src = &preview;
+        c->scratch = c->m;
+        if (model_initialize(&c->scratch, msg, sizeof(msg)) == 0) src = &c->scratch;
     }
     for (i = 0; i < nValueReferences; i++) {
         size_t count, j;

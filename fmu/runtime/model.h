@@ -25,12 +25,21 @@ typedef struct {
     long steps;
     long clamp_count;
     /* last evaluation */
-    double skew, v_t, v_m, mu, lambda_f;
+    double skew, skew_x, v_t, v_m, mu, lambda_f;   /* skew_x = X = tan(skew/2) */
     /* outputs */
     double lambda_0, lambda_1c, lambda_1s;
     double disk_w[N_GRID];
     double probe_uvw[3 * N_PROBE];
+    /* the wake probes' adjoint terms (wake_tables.py): the last step's loads, hub axes of the model orientation */
+    double tau_hub[N_C + N_S];
+    long hist_count;       /* wake samples stored */
+    /* the wake history (N_WAKE > 0), last: hub-frame states and hub-model loads every WAKE_SAMPLE_STEPS steps.
+     * A failed doStep restores the MODEL_PREFIX bytes before it (the samples its good steps wrote stay unread
+     * unless a delay reaches back the whole history: FMI asks for a reset or a set state after an error anyway) */
+    double hist_x[WAKE_LEVELS * (N_C + N_S)], hist_tau[WAKE_LEVELS * (N_C + N_S)];
 } ModelData;
+
+#define MODEL_PREFIX offsetof(ModelData, hist_x)
 
 /* returns 0 on success, or a negative code; msg gets a message naming the value */
 int model_check_inputs(const ModelData *m, char *msg, int len);

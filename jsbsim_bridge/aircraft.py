@@ -1,0 +1,165 @@
+"""The coupled AH-1S, derived at run time from the installed jsbsim package (JSBSim's files are never committed).
+
+The derived aircraft ``ah1s_inflow`` is a copy of the package's ``ah1s`` with three changes, each checked after the
+edit so that a change in a future jsbsim release fails loudly instead of silently leaving the stock model in place:
+
+* the ``downwash-delay`` lag filters read ``bridge/theta-downwash-rad`` and ``bridge/phi-downwash-rad`` instead of
+  FGRotor's ``propulsion/engine/theta-downwash-rad`` / ``phi-downwash-rad``;
+* ``aero/downwash-qbar-psf`` reads ``bridge/vi-fps`` instead of FGRotor's uniform ``propulsion/engine/vi-fps``;
+* ``<external_reactions>`` apply ``bridge/force-{x,y,z}-lbs`` at the horizontal tail (body axes) and the moments
+  ``bridge/moment-{l,m,n}-lbsft``: the increments the bridge computes from the inflow field.
+
+With ``fixed_rpm`` the main rotor gets ``<ExternalRPM> -1 </ExternalRPM>``: its speed is then dictated by
+``propulsion/engine/x-rpm-dict`` (the stock governor loses about 5 rpm after a trim).  Identity coupling (the
+bridge writing FGRotor's own values into the bridge properties) reproduces the stock model: tests/test_aircraft.py.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import jsbsim
+
+#: the stock aircraft this module derives from
+STOCK = "ah1s"
+DERIVED = "ah1s_inflow"
+
+#: the stock properties replaced, and the bridge properties that replace them
+DOWNWASH_INPUTS = {
+    "propulsion/engine/theta-downwash-rad": "bridge/theta-downwash-rad",
+    "propulsion/engine/phi-downwash-rad": "bridge/phi-downwash-rad",
+}
+QBAR_INPUT = ("propulsion/engine/vi-fps", "bridge/vi-fps")
+FORCE_PROPERTIES = ("bridge/force-x-lbs", "bridge/force-y-lbs", "bridge/force-z-lbs")
+MOMENT_PROPERTIES = ("bridge/moment-l-lbsft", "bridge/moment-m-lbsft", "bridge/moment-n-lbsft")
+BRIDGE_PROPERTIES = (*DOWNWASH_INPUTS.values(), QBAR_INPUT[1], *FORCE_PROPERTIES, *MOMENT_PROPERTIES)
+
+
+class AircraftError(RuntimeError):
+    """The installed jsbsim's ah1s does not have what the bridge edits."""
+
+
+@dataclass(frozen=True)
+class RotorGeometry:
+    """From the installed ah1s (structural frame: x aft, y right, z up [in])."""
+
+    hub_in: tuple[float, float, float]
+    shaft_pitch_deg: float  # the thruster's <orient> pitch: 90° = the shaft along −z_body (up)
+    radius_ft: float
+    nominal_rpm: float
+    gear_ratio: float
+    htail_in: tuple[float, float, float]
+
+
+def stock_dir() -> Path:
+    return Path(jsbsim.get_default_root_dir()) / "aircraft" / STOCK
+
+
+def _replace_once(text: str, pattern: str, repl: str, what: str) -> str:
+    new, n = re.subn(pattern, repl, text)
+    if n < 1:
+        raise AircraftError(f"the installed {STOCK} has no {what} (pattern {pattern!r}); jsbsim changed its model")
+    return new
+
+
+def _external_reactions(location_in: tuple[float, float, float]) -> str:
+    x, y, z = location_in
+    forces = []
+    for prop, direction in zip(FORCE_PROPERTIES, ("1 0 0", "0 1 0", "0 0 1"), strict=True):
+        dx, dy, dz = direction.split()
+        forces.append(f"""    <force name="{prop.split('/')[-1]}" frame="BODY" unit="LBS">
+      <function><property>{prop}</property></function>
+      <location unit="IN"><x>{x}</x><y>{y}</y><z>{z}</z></location>
+      <direction><x>{dx}</x><y>{dy}</y><z>{dz}</z></direction>
+    </force>""")
+    moments = []
+    for prop, direction in zip(MOMENT_PROPERTIES, ("1 0 0", "0 1 0", "0 0 1"), strict=True):
+        dx, dy, dz = direction.split()
+        moments.append(f"""    <moment name="{prop.split('/')[-1]}" frame="BODY" unit="LBSFT">
+      <function><property>{prop}</property></function>
+      <direction><x>{dx}</x><y>{dy}</y><z>{dz}</z></direction>
+    </moment>""")
+    return "  <external_reactions>\n" + "\n".join(forces + moments) + "\n  </external_reactions>\n"
+
+
+def _number(text: str, tag: str, what: str) -> float:
+    m = re.search(rf"<{tag}[^>]*>\s*([-+0-9.eE]+)\s*</{tag}>", text)
+    if not m:
+        raise AircraftError(f"the installed {STOCK} has no <{tag}> for {what}")
+    return float(m.group(1))
+
+
+def rotor_geometry(src: Path | None = None) -> RotorGeometry:
+    """Hub position, shaft orientation, radius and rpm of the main rotor, read from the installed files."""
+    src = stock_dir() if src is None else src
+    xml = (src / f"{STOCK}.xml").read_text()
+    m = re.search(r'<thruster file="ah1s_rotor">(.*?)</thruster>', xml, re.S)
+    if not m:
+        raise AircraftError(f"the installed {STOCK} has no main-rotor thruster ah1s_rotor")
+    block = m.group(1)
+    hub = tuple(_number(block, t, "the hub") for t in ("x", "y", "z"))
+    pitch = _number(block, "pitch", "the shaft")
+    rotor = (src / "Engines" / "ah1s_rotor.xml").read_text()
+    htail = _htail_location(xml)
+    return RotorGeometry(hub, pitch, 0.5 * _number(rotor, "diameter", "the rotor"), _number(rotor, "nominalrpm", "rpm"),
+                         _number(rotor, "gearratio", "the gear ratio"), htail)  # fmt: skip
+
+
+def _htail_location(xml: str) -> tuple[float, float, float]:
+    """The horizontal tail's position [in, structural]: the ah1s gives only its arm <htailarm> aft of the CG."""
+    cg = re.search(r'<location name="CG" unit="IN">(.*?)</location>', xml, re.S)
+    if not cg:
+        raise AircraftError(f"the installed {STOCK} has no CG location")
+    x_cg, y_cg, z_cg = (_number(cg.group(1), t, "the CG") for t in ("x", "y", "z"))
+    arm_ft = _number(xml, "htailarm", "the horizontal-tail arm")
+    return (x_cg + 12.0 * arm_ft, y_cg, z_cg)
+
+
+def derive(root: Path, fixed_rpm: bool = False) -> Path:
+    """Write the derived aircraft under root/aircraft/ah1s_inflow; return root (for FGFDMExec(root))."""
+    src = stock_dir()
+    if not (src / f"{STOCK}.xml").is_file():
+        raise AircraftError(f"the installed jsbsim has no {STOCK} at {src}")
+    dst = root / "aircraft" / DERIVED
+    if dst.exists():
+        shutil.rmtree(dst)
+    shutil.copytree(src, dst)
+    (dst / f"{STOCK}.xml").rename(dst / f"{DERIVED}.xml")
+    path = dst / f"{DERIVED}.xml"
+    xml = path.read_text()
+    for old, new in DOWNWASH_INPUTS.items():
+        xml = _replace_once(xml, rf"<input>\s*{re.escape(old)}\s*</input>", f"<input> {new} </input>",
+                            f"downwash-delay input {old}")  # fmt: skip
+    qbar = re.search(r'<function name="aero/downwash-qbar-psf">.*?</function>', xml, re.S)
+    if not qbar:
+        raise AircraftError(f"the installed {STOCK} has no aero/downwash-qbar-psf")
+    block = qbar.group(0).replace(QBAR_INPUT[0], QBAR_INPUT[1])
+    if QBAR_INPUT[1] not in block:
+        raise AircraftError(f"aero/downwash-qbar-psf of the installed {STOCK} does not read {QBAR_INPUT[0]}")
+    xml = xml[: qbar.start()] + block + xml[qbar.end() :]
+    geom = rotor_geometry(src)
+    xml = _replace_once(xml, r"(\s*)<propulsion>", "\n" + _external_reactions(geom.htail_in) + r"\1<propulsion>",
+                        "<propulsion> section")  # fmt: skip
+    # the bridge properties exist from load on (a read of a missing property is an error in JSBSim)
+    declared = "\n".join(f'    <property value="0.0"> {p} </property>' for p in BRIDGE_PROPERTIES)
+    xml = _replace_once(xml, r"(\s*)<flight_control",
+                        f'\n  <system name="rotor-inflow bridge">\n{declared}\n  </system>\n' + r"\1<flight_control",
+                        "<flight_control> section")  # fmt: skip
+    path.write_text(xml)
+    if fixed_rpm:
+        rotor = dst / "Engines" / "ah1s_rotor.xml"
+        text = rotor.read_text()
+        text = _replace_once(text, r"(</rotor>)", r"  <ExternalRPM> -1 </ExternalRPM>\n\1", "</rotor>")
+        rotor.write_text(text)
+    # the derived model must read the bridge properties and no longer FGRotor's
+    final = path.read_text()
+    for _old, new in [*DOWNWASH_INPUTS.items(), QBAR_INPUT]:
+        if new not in final:
+            raise AircraftError(f"the derived aircraft does not read {new}")
+    for old in DOWNWASH_INPUTS:
+        if re.search(rf"<input>\s*{re.escape(old)}\s*</input>", final):
+            raise AircraftError(f"the derived aircraft still reads {old}")
+    return root

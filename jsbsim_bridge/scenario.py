@@ -1,0 +1,355 @@
+"""Flight scenarios for the JSBSim AH-1S run coupled to the inflow model: a TOML schema, its loader and its lookup.
+
+A scenario fixes the initial flight state the bridge trims to, the pilot's control inputs as offsets from that trim,
+the real-time frame budget and what happens when a frame overruns it.  This module only reads and checks scenario
+files (stdlib ``tomllib``, no JSBSim); the bridge turns a :class:`Scenario` into a run.
+
+File layout (``scenarios/*.toml``)::
+
+    name = "hover"                 # required, non-empty string
+    description = "..."            # optional string, default ""
+    duration_s = 30.0              # required, 0 < duration_s <= 3600
+    rate_hz = 120                  # optional integer in {60, 120, 240}, default 120 (JSBSim and inflow frame rate)
+    budget_us = 500                # optional, > 0, default 500: wall-clock budget of one inflow step, microseconds
+    on_miss = "count"              # optional, "fail" (stop at the first overrun) or "count" (default)
+    afcs = true                    # optional bool, default true: the AH-1S SAS/AFCS on
+    fixed_rpm = true               # optional bool, default false: rotor speed held at nominal (no governor/engine)
+    power_off_at_s = 5.0           # optional, in [0, duration_s]: engine power cut (autorotation entry);
+                                   #   needs fixed_rpm = false, since a held rotor speed cannot decay
+    [initial]                      # required table
+    altitude_ft = 500.0            # required, in [0, 20000]
+    speed_kt = 0.0                 # required, true airspeed in [0, 140]
+    heading_deg = 0.0              # optional, in [0, 360), default 0
+    climb_fpm = 0.0                # optional, any finite number, default 0 (e.g. -300 for a slow vertical descent)
+    [[input]]                      # optional, any number of tracks, at most one per control
+    control = "collective"         # "collective", "lateral", "longitudinal" or "pedal"
+    t_s = [0.0, 1.0, 1.5]          # finite, strictly increasing, at least one point
+    value = [0.0, 0.05, 0.05]      # same length as t_s, each in [-1, 1]
+
+Input values are offsets from the trimmed control position in normalised stick units (full travel is 1), so a
+scenario without inputs holds the trim.  Positive is collective up, lateral cyclic right, longitudinal cyclic forward
+(nose down, accelerating) and right pedal; the bridge maps these to JSBSim's command properties.  Between points a
+track is interpolated linearly; before its first point and after its last it holds the end value.  A control without
+a track stays at trim (offset 0).
+
+Every schema error raises :class:`ScenarioError`, whose message names the file, the dotted key (``input[2].control``,
+``input[0].t_s[3]``; input tables count from 0), the bad value and what is allowed.  Unknown keys are errors.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from bisect import bisect_right
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from inflow_core.errors import InflowConfigError
+
+__all__ = [
+    "CONTROLS",
+    "ON_MISS",
+    "RATES_HZ",
+    "SCENARIO_DIR",
+    "Initial",
+    "InputTrack",
+    "Scenario",
+    "ScenarioError",
+    "available_scenarios",
+    "find_scenario",
+    "load_scenario",
+]
+
+CONTROLS: tuple[str, ...] = ("collective", "lateral", "longitudinal", "pedal")
+"""The controls an input track may drive, in the order :meth:`Scenario.controls_at` returns them."""
+ON_MISS: tuple[str, ...] = ("fail", "count")
+RATES_HZ: tuple[int, ...] = (60, 120, 240)
+SCENARIO_DIR: Path = Path(__file__).resolve().parent.parent / "scenarios"
+"""The repository's scenario directory, where :func:`find_scenario` resolves bare names."""
+
+_TOP_KEYS = ("name", "description", "duration_s", "rate_hz", "budget_us", "on_miss", "afcs", "fixed_rpm",
+             "power_off_at_s", "initial", "input")  # fmt: skip
+_INITIAL_KEYS = ("altitude_ft", "speed_kt", "heading_deg", "climb_fpm")
+_INPUT_KEYS = ("control", "t_s", "value")
+_MISSING: Any = object()
+
+
+class ScenarioError(InflowConfigError):
+    """A scenario file is missing, unreadable or breaks the schema; the message names the file, key, value and the
+    allowed values.  A ``ValueError`` (and an ``InflowError``, so the CLI reports it and exits 2)."""
+
+
+@dataclass(frozen=True)
+class Initial:
+    """The flight state the bridge trims the aircraft to at t = 0."""
+
+    altitude_ft: float
+    speed_kt: float
+    heading_deg: float = 0.0
+    climb_fpm: float = 0.0
+
+
+@dataclass(frozen=True)
+class InputTrack:
+    """One control's offset from trim as a piecewise-linear history of (t_s, value) points."""
+
+    control: str
+    t_s: tuple[float, ...]
+    value: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        # The loader reports these with file and key; this guards tracks built in code.
+        if not self.t_s or len(self.t_s) != len(self.value):
+            raise ScenarioError(f"input track {self.control!r}: t_s and value must be non-empty and of equal "
+                                f"length, got {len(self.t_s)} and {len(self.value)}")  # fmt: skip
+        if any(b <= a for a, b in zip(self.t_s, self.t_s[1:], strict=False)):
+            raise ScenarioError(f"input track {self.control!r}: t_s = {self.t_s!r} must be strictly increasing")
+
+    def value_at(self, t: float) -> float:
+        """The offset at time ``t`` (s): linear between points, the end values held outside them."""
+        ts, vs = self.t_s, self.value
+        if t <= ts[0]:
+            return vs[0]
+        if t >= ts[-1]:
+            return vs[-1]
+        i = bisect_right(ts, t)  # ts[i - 1] <= t < ts[i]
+        t0, t1 = ts[i - 1], ts[i]
+        return vs[i - 1] + (vs[i] - vs[i - 1]) * (t - t0) / (t1 - t0)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A checked scenario file; see the module docstring for the meaning and range of each field."""
+
+    name: str
+    description: str
+    duration_s: float
+    rate_hz: int
+    budget_us: float
+    on_miss: str
+    afcs: bool
+    fixed_rpm: bool
+    initial: Initial
+    inputs: tuple[InputTrack, ...]
+    power_off_at_s: float | None
+
+    def controls_at(self, t: float) -> dict[str, float]:
+        """Each control's offset from trim at time ``t`` (s), keyed by every name in :data:`CONTROLS` (0.0 if the
+        scenario has no track for it)."""
+        offsets = dict.fromkeys(CONTROLS, 0.0)
+        for track in self.inputs:
+            offsets[track.control] = track.value_at(t)
+        return offsets
+
+
+# --------------------------------------------------------------------------------------------------------------------
+# Loading and checking
+
+
+@dataclass(frozen=True)
+class _Interval:
+    lo: float
+    hi: float
+    lo_closed: bool = True
+    hi_closed: bool = True
+
+    def __contains__(self, x: float) -> bool:
+        above = x >= self.lo if self.lo_closed else x > self.lo
+        below = x <= self.hi if self.hi_closed else x < self.hi
+        return above and below
+
+    def __str__(self) -> str:
+        return f"{'[' if self.lo_closed else '('}{self.lo:g}, {self.hi:g}{']' if self.hi_closed else ')'}"
+
+
+class _Checker:
+    """Reads values out of the parsed TOML of one file, raising ScenarioError that names the file."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def fail(self, key: str, value: Any, problem: str, allowed: str) -> ScenarioError:
+        return ScenarioError(f"{self.path}: {key} = {value!r}: {problem}; allowed: {allowed}")
+
+    def keys(self, table: Mapping[str, Any], allowed: tuple[str, ...], prefix: str) -> None:
+        for key, value in table.items():
+            if key not in allowed:
+                raise self.fail(prefix + key, value, "unknown key", "keys " + ", ".join(allowed))
+
+    def table(self, table: Mapping[str, Any], key: str, prefix: str = "") -> Mapping[str, Any]:
+        value = table.get(key, _MISSING)
+        if value is _MISSING:
+            return {}
+        if not isinstance(value, dict):
+            raise self.fail(prefix + key, value, f"not a table but {_kind(value)}", f"a table [{prefix}{key}]")
+        return value
+
+    def _raw(self, table: Mapping[str, Any], key: str, prefix: str, default: Any, allowed: str) -> Any:
+        value = table.get(key, _MISSING)
+        if value is _MISSING:
+            if default is _MISSING:
+                raise ScenarioError(f"{self.path}: missing required key {prefix}{key}; allowed: {allowed}")
+            return default
+        return value
+
+    def string(self, table: Mapping[str, Any], key: str, prefix: str = "", default: Any = _MISSING,
+               choices: tuple[str, ...] | None = None) -> str:  # fmt: skip
+        allowed = " or ".join(repr(c) for c in choices) if choices else "a non-empty string"
+        value = self._raw(table, key, prefix, default, allowed)
+        if not isinstance(value, str):
+            raise self.fail(prefix + key, value, f"not a string but {_kind(value)}", allowed)
+        if choices is not None and value not in choices:
+            raise self.fail(prefix + key, value, "not one of the choices", allowed)
+        if choices is None and default is _MISSING and not value.strip():
+            raise self.fail(prefix + key, value, "empty", allowed)
+        return value
+
+    def boolean(self, table: Mapping[str, Any], key: str, default: bool) -> bool:
+        value = self._raw(table, key, "", default, "true or false")
+        if not isinstance(value, bool):
+            raise self.fail(key, value, f"not a boolean but {_kind(value)}", "true or false")
+        return value
+
+    def integer_choice(self, table: Mapping[str, Any], key: str, choices: tuple[int, ...], default: int) -> int:
+        allowed = "an integer in {" + ", ".join(str(c) for c in choices) + "}"
+        value = self._raw(table, key, "", default, allowed)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(key, value, f"not an integer but {_kind(value)}", allowed)
+        if value not in choices:
+            raise self.fail(key, value, "not one of the choices", allowed)
+        return value
+
+    def number(self, table: Mapping[str, Any], key: str, interval: _Interval | None, prefix: str = "",
+               default: Any = _MISSING, what: str | None = None) -> float:  # fmt: skip
+        allowed = what or (f"a number in {interval}" if interval else "a finite number")
+        value = self._raw(table, key, prefix, default, allowed)
+        return self._number(value, prefix + key, interval, allowed)
+
+    def _number(self, value: Any, key: str, interval: _Interval | None, allowed: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(key, value, f"not a number but {_kind(value)}", allowed)
+        x = float(value)
+        if not math.isfinite(x):
+            raise self.fail(key, value, "not finite", allowed)
+        if interval is not None and x not in interval:
+            raise self.fail(key, value, "out of range", allowed)
+        return x
+
+    def numbers(self, table: Mapping[str, Any], key: str, interval: _Interval | None, prefix: str) -> tuple[float, ...]:
+        element = f"a number in {interval}" if interval else "a finite number"
+        allowed = f"a non-empty array, each element {element}"
+        value = self._raw(table, key, prefix, _MISSING, allowed)
+        if not isinstance(value, list):
+            raise self.fail(prefix + key, value, f"not an array but {_kind(value)}", allowed)
+        if not value:
+            raise self.fail(prefix + key, value, "empty", allowed)
+        return tuple(self._number(v, f"{prefix}{key}[{i}]", interval, element) for i, v in enumerate(value))
+
+
+def _kind(value: Any) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a float", str: "a string", list: "an array",
+            dict: "a table"}.get(type(value), type(value).__name__)  # fmt: skip
+
+
+_ALTITUDE_FT = _Interval(0.0, 20000.0)
+_SPEED_KT = _Interval(0.0, 140.0)
+_HEADING_DEG = _Interval(0.0, 360.0, hi_closed=False)
+_DURATION_S = _Interval(0.0, 3600.0, lo_closed=False)
+_POSITIVE = _Interval(0.0, math.inf, lo_closed=False, hi_closed=False)
+_OFFSET = _Interval(-1.0, 1.0)
+
+
+def load_scenario(path: str | os.PathLike[str]) -> Scenario:
+    """Read and check one scenario file; every schema error raises ScenarioError naming file, key, value and the
+    allowed values."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            doc = tomllib.load(fh)
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read scenario file: {exc.strerror or exc}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
+
+    c = _Checker(path)
+    c.keys(doc, _TOP_KEYS, "")
+    name = c.string(doc, "name")
+    description = c.string(doc, "description", default="")
+    duration_s = c.number(doc, "duration_s", _DURATION_S)
+    rate_hz = c.integer_choice(doc, "rate_hz", RATES_HZ, default=120)
+    budget_us = c.number(doc, "budget_us", _POSITIVE, default=500.0, what="a number > 0")
+    on_miss = c.string(doc, "on_miss", default="count", choices=ON_MISS)
+    afcs = c.boolean(doc, "afcs", default=True)
+    fixed_rpm = c.boolean(doc, "fixed_rpm", default=False)
+
+    power_off_at_s: float | None = None
+    if "power_off_at_s" in doc:
+        power_off_at_s = c.number(doc, "power_off_at_s", _Interval(0.0, duration_s))
+        if fixed_rpm:
+            raise c.fail("power_off_at_s", doc["power_off_at_s"], "an engine cut with fixed_rpm = true",
+                         "power_off_at_s only with fixed_rpm = false (rotor speed free to decay)")  # fmt: skip
+
+    init = c.table(doc, "initial")  # absent: {}, so the first required key below is reported missing
+    c.keys(init, _INITIAL_KEYS, "initial.")
+    initial = Initial(
+        altitude_ft=c.number(init, "altitude_ft", _ALTITUDE_FT, "initial."),
+        speed_kt=c.number(init, "speed_kt", _SPEED_KT, "initial."),
+        heading_deg=c.number(init, "heading_deg", _HEADING_DEG, "initial.", default=0.0),
+        climb_fpm=c.number(init, "climb_fpm", None, "initial.", default=0.0),
+    )
+
+    raw_inputs = doc.get("input", [])
+    if not isinstance(raw_inputs, list) or not all(isinstance(t, dict) for t in raw_inputs):
+        raise c.fail("input", raw_inputs, f"not an array of tables but {_kind(raw_inputs)}",
+                     "[[input]] tables with keys " + ", ".join(_INPUT_KEYS))  # fmt: skip
+    inputs: list[InputTrack] = []
+    seen: dict[str, int] = {}
+    for i, raw in enumerate(raw_inputs):
+        prefix = f"input[{i}]."
+        c.keys(raw, _INPUT_KEYS, prefix)
+        control = c.string(raw, "control", prefix, choices=CONTROLS)
+        if control in seen:
+            raise c.fail(prefix + "control", control, f"already driven by input[{seen[control]}]",
+                         "at most one track per control, one of " + ", ".join(repr(n) for n in CONTROLS))  # fmt: skip
+        seen[control] = i
+        t_s = c.numbers(raw, "t_s", None, prefix)
+        for k in range(1, len(t_s)):
+            if t_s[k] <= t_s[k - 1]:
+                raise c.fail(f"{prefix}t_s[{k}]", t_s[k], f"not after {prefix}t_s[{k - 1}] = {t_s[k - 1]!r}",
+                             "strictly increasing times")  # fmt: skip
+        value = c.numbers(raw, "value", _OFFSET, prefix)
+        if len(value) != len(t_s):
+            raise c.fail(prefix + "value", list(value), f"{len(value)} points but {prefix}t_s has {len(t_s)}",
+                         f"an array of the same length as {prefix}t_s ({len(t_s)})")  # fmt: skip
+        inputs.append(InputTrack(control=control, t_s=t_s, value=value))
+
+    return Scenario(name=name, description=description, duration_s=duration_s, rate_hz=rate_hz, budget_us=budget_us,
+                    on_miss=on_miss, afcs=afcs, fixed_rpm=fixed_rpm, initial=initial, inputs=tuple(inputs),
+                    power_off_at_s=power_off_at_s)  # fmt: skip
+
+
+def available_scenarios() -> list[str]:
+    """The bare names :func:`find_scenario` resolves: the stems of ``scenarios/*.toml``, sorted."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml")) if SCENARIO_DIR.is_dir() else []
+
+
+def find_scenario(name_or_path: str | os.PathLike[str]) -> Path:
+    """A scenario file from a path (``runs/my.toml``) or a bare name (``hover``, ``hover.toml``) in ``scenarios/``."""
+    p = Path(name_or_path)
+    bare = len(p.parts) == 1
+    if p.suffix == ".toml" or not bare:
+        if p.is_file():
+            return p
+        if not bare:
+            raise ScenarioError(f"{p}: no such scenario file")
+        p = Path(p.stem)  # "hover.toml" not in the working directory: look in scenarios/
+    candidate = SCENARIO_DIR / f"{p.name}.toml"
+    if p.name and candidate.is_file():
+        return candidate
+    names = available_scenarios()
+    listing = ", ".join(names) if names else f"none ({SCENARIO_DIR} has no *.toml)"
+    raise ScenarioError(f"scenario = {str(name_or_path)!r}: unknown scenario name (no such file, nor in "
+                        f"{SCENARIO_DIR}); allowed: a path to a .toml file or one of {listing}")  # fmt: skip

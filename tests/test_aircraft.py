@@ -1,0 +1,109 @@
+"""The derived AH-1S (jsbsim_bridge.aircraft): it reads the bridge's properties, and identity coupling (FGRotor's
+own downwash written back one frame late) reproduces the stock aircraft."""
+
+import jsbsim
+import pytest
+
+from jsbsim_bridge.aircraft import BRIDGE_PROPERTIES, DERIVED, STOCK, derive, rotor_geometry
+
+DT = 1.0 / 120.0
+IDENTITY = (("propulsion/engine/theta-downwash-rad", "bridge/theta-downwash-rad"),
+            ("propulsion/engine/phi-downwash-rad", "bridge/phi-downwash-rad"),
+            ("propulsion/engine/vi-fps", "bridge/vi-fps"))  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def roots(tmp_path_factory):
+    return {fixed: derive(tmp_path_factory.mktemp(f"ac{int(fixed)}"), fixed_rpm=fixed) for fixed in (False, True)}
+
+
+def _fdm(model, aircraft_path=None, speed_fps=100.0):
+    fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
+    fdm.set_debug_level(0)
+    if aircraft_path is not None:
+        fdm.set_aircraft_path(str(aircraft_path / "aircraft"))
+    fdm.set_dt(DT)  # before load_model
+    fdm.load_model(model)
+    fdm["ic/h-sl-ft"] = 1000.0
+    fdm["ic/u-fps"] = speed_fps
+    fdm.run_ic()
+    return fdm
+
+
+def test_geometry_comes_from_the_installed_files():
+    g = rotor_geometry()
+    assert g.hub_in == (176.0, 0.0, 153.0) and g.shaft_pitch_deg == 90.0
+    assert g.radius_ft == 22.0 and g.nominal_rpm == 324.0
+    assert g.htail_in[0] > g.hub_in[0]  # the tail lies aft (structural x aft)
+
+
+def test_derived_aircraft_reads_the_bridge_properties(roots):
+    fdm = _fdm(DERIVED, roots[False])
+    for p in BRIDGE_PROPERTIES:
+        assert fdm.get_property_value(p) == 0.0  # declared (a misspelt name would read as a new node)
+    fdm["bridge/theta-downwash-rad"] = 0.3
+    fdm["bridge/phi-downwash-rad"] = -0.1
+    for _ in range(120):  # 1 s: ten time constants of the lag filter (c1 = 10 /s)
+        fdm.run()
+    assert fdm["aero/theta-downwash-delayed-rad"] == pytest.approx(0.3, abs=1e-3)
+    assert fdm["aero/phi-downwash-delayed-rad"] == pytest.approx(-0.1, abs=1e-3)
+    assert fdm["propulsion/engine/theta-downwash-rad"] != pytest.approx(0.3, abs=1e-2)  # FGRotor's no longer used
+
+
+def test_external_force_reaches_the_body(roots):
+    fdm = _fdm(DERIVED, roots[False])
+    fdm["bridge/force-z-lbs"] = 500.0
+    fdm["bridge/moment-m-lbsft"] = 200.0
+    fdm.run()
+    assert fdm["forces/fbz-external-lbs"] == pytest.approx(500.0)
+    # the force acts at the tail, aft of the CG: its moment adds to the pure moment
+    assert abs(fdm["moments/m-external-lbsft"]) > 200.0
+
+
+def test_fixed_rpm_variant_holds_the_dictated_speed(roots):
+    fdm = _fdm(DERIVED, roots[True])
+    g = rotor_geometry()
+    fdm["propulsion/engine/x-rpm-dict"] = g.nominal_rpm * g.gear_ratio  # engine rpm: the rotor turns 1/gear
+    for _ in range(240):
+        fdm.run()
+    assert fdm["propulsion/engine/rotor-rpm"] == pytest.approx(g.nominal_rpm, rel=1e-3)
+
+
+def _fly(fdm, seconds, feed=None):
+    for _ in range(int(round(seconds / DT))):
+        if feed is not None:
+            feed(fdm)
+        fdm.run()
+    return [fdm[k] for k in ("position/h-sl-ft", "attitude/theta-rad", "attitude/phi-rad", "velocities/u-fps")]
+
+
+def test_identity_coupling_reproduces_the_stock_aircraft(roots):
+    """5 s of free flight from 100 ft/s (untrimmed: the stock aircraft pitches down by 0.9 rad and sinks 330 ft).
+
+    FGRotor's own downwash is fed back one frame late (the bridge's stated delay).  Measured: 0.46 ft, 1.6e-3 rad
+    (pitch), 1.8e-3 rad (roll), 0.2 ft/s.  Bounds about twice that: 1 ft, 0.004 rad, 0.5 ft/s.  The same run with
+    the downwash angle offset by 0.5 rad moves the trajectory by 3.6 ft and 0.037 rad (the test below), so this
+    one can fail."""
+    stock = _fly(_fdm(STOCK), 5.0)
+
+    def identity(fdm):
+        for src, dst in IDENTITY:
+            fdm[dst] = fdm[src]
+
+    coupled = _fly(_fdm(DERIVED, roots[False]), 5.0, identity)
+    assert abs(coupled[0] - stock[0]) < 1.0
+    assert abs(coupled[1] - stock[1]) < 0.004 and abs(coupled[2] - stock[2]) < 0.004
+    assert abs(coupled[3] - stock[3]) < 0.5
+
+
+def test_injected_downwash_changes_the_flight(roots):
+    """A 0.5 rad change of the downwash angle the wing and tail see: measured 3.6 ft and 0.037 rad after 5 s."""
+    stock = _fly(_fdm(STOCK), 5.0)
+
+    def offset(fdm):
+        fdm["bridge/theta-downwash-rad"] = fdm["propulsion/engine/theta-downwash-rad"] + 0.5
+        fdm["bridge/phi-downwash-rad"] = fdm["propulsion/engine/phi-downwash-rad"]
+        fdm["bridge/vi-fps"] = fdm["propulsion/engine/vi-fps"]
+
+    changed = _fly(_fdm(DERIVED, roots[False]), 5.0, offset)
+    assert abs(changed[0] - stock[0]) > 2.0 and abs(changed[1] - stock[1]) > 0.02

@@ -1,0 +1,117 @@
+"""The FMU's wake probes (below the disk): the adjoint theorem with tabulated feet, against inflow_core's WakeMap.
+
+The step-by-step equality with the numpy oracle (delays, history, rotation sense) is in test_fmu.py (its probe set
+holds a wake probe); here: the physics the tables stand for, the interpolation error, clamps and bad specs.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi3 import FMU3Slave
+from rotor_inflow_fmu.build import build_fmu
+from rotor_inflow_fmu.generate import VR, VR_PROBE0, FmuSpec, Probe
+
+from inflow_core.errors import InflowConfigError
+from inflow_core.model import FiniteStateModel
+from inflow_core.wake import WakeMap
+
+R, OMEGA, RHO = 7.315, 33.93, 1.2
+# the horizontal tail's place (aft, just below the hub) and a wing-like probe beside and below the hub [m]
+WAKE_PROBES = (Probe("tail", -7.0, 0.3, 1.0), Probe("wing", -1.0, 2.0, 1.5))
+
+
+@pytest.fixture(scope="module")
+def wake_fmu(tmp_path_factory):
+    spec = FmuSpec(odd=4, even=2, step_s=0.002, probes=WAKE_PROBES)
+    return spec, build_fmu(spec, tmp_path_factory.mktemp("wake") / "wake.fmu")
+
+
+def _trimmed(path, thrust, freestream):
+    md = read_model_description(path)
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName="w")  # fmt: skip
+    fmu.instantiate()
+    fmu.enterInitializationMode(startTime=0.0)
+    names = ("rotor_speed", "air_density", "thrust", "freestream_x", "freestream_y", "freestream_z")
+    fmu.setFloat64([VR[k] for k in names], [OMEGA, RHO, thrust, *freestream])
+    fmu.exitInitializationMode()
+    return fmu
+
+
+def _adjoint_theorem(thrust, freestream):
+    """The steady wake at the probes from inflow_core (WakeMap at the probes' wind-frame positions, no high-skew
+    downstream solution: the FMU's tables hold none), hub frame [m/s]."""
+    m = FiniteStateModel(4, 2)
+    ct = thrust / (RHO * math.pi * R**2 * (OMEGA * R) ** 2)
+    tc, ts = m.tau_from_rotor_coefficients(ct)
+    fx, fy, fz = freestream
+    q = math.hypot(fx, fy)
+    beta = math.atan2(-fy, -fx) if q > 0 else 0.0
+    _, _, _, flow = m.steady_rotor(tc, ts, q / (OMEGA * R), fz / (OMEGA * R))
+    cb, sb = math.cos(beta), math.sin(beta)
+    hub_to_wind = np.array([[cb, sb, 0.0], [-sb, cb, 0.0], [0.0, 0.0, 1.0]])
+    pts = np.array([[p.x, p.y, p.z] for p in WAKE_PROBES]) / R
+    v = WakeMap(m, pts @ hub_to_wind.T, flow.skew_rad).steady_rotor(tc, ts, flow, downstream=False)
+    return v @ hub_to_wind * (OMEGA * R), flow
+
+
+def _probes(fmu):
+    return np.array(fmu.getFloat64(list(range(VR_PROBE0, VR_PROBE0 + 3 * len(WAKE_PROBES))))).reshape(-1, 3)
+
+
+def test_hover_wake_equals_the_adjoint_theorem(wake_fmu):
+    """χ = 0 is a node of the tables (and the azimuth does not matter there): equal to rounding (measured 4e-15)."""
+    _, path = wake_fmu
+    fmu = _trimmed(path, 40000.0, (0.0, 0.0, 0.0))
+    ref, _ = _adjoint_theorem(40000.0, (0.0, 0.0, 0.0))
+    got = _probes(fmu)
+    assert np.max(np.abs(got - ref)) <= 1e-12 * np.max(np.abs(ref))
+    assert ref[0, 2] > 0.0  # the tail lies in the downwash: w (down) positive
+
+
+@pytest.mark.parametrize("freestream", [(-10.0, 0.0, 0.0), (-30.0, 0.0, 0.0), (-20.0, -8.0, -1.0), (-5.0, 12.0, 2.0)])
+def test_forward_and_sideward_flight_wake_within_the_interpolation_error(wake_fmu, freestream):
+    """Off the table nodes the feet b and c are interpolated bilinearly in (tan χ, β_h): <= 2 % of the peak
+    (measured <= 1.2 % over χ = 48–82° and β = −23–5° for three probes with (6, 4), 0.5 % here)."""
+    _, path = wake_fmu
+    fmu = _trimmed(path, 40000.0, freestream)
+    ref, flow = _adjoint_theorem(40000.0, freestream)
+    got = _probes(fmu)
+    assert np.max(np.abs(got - ref)) <= 0.02 * np.max(np.abs(ref)), (math.degrees(flow.skew_rad), got, ref)
+
+
+def test_thrust_step_in_hover_settles_on_the_new_wake(wake_fmu):
+    _, path = wake_fmu
+    fmu = _trimmed(path, 30000.0, (0.0, 0.0, 0.0))
+    before = _probes(fmu)
+    fmu.setFloat64([VR["thrust"]], [45000.0])
+    t = 0.0
+    for _ in range(400):  # 8 s: many inflow time constants and convection delays (~0.2 s) in hover
+        fmu.doStep(t, 0.02)
+        t += 0.02
+    ref, _ = _adjoint_theorem(45000.0, (0.0, 0.0, 0.0))
+    got = _probes(fmu)
+    assert np.max(np.abs(got - ref)) <= 1e-6 * np.max(np.abs(ref))  # settled: e^(−0.055 Ω t) ≈ 3e-7 at t = 8 s
+    assert np.all(np.abs(got - before) > 0)
+
+
+def test_delays_beyond_the_history_are_held_and_counted(wake_fmu):
+    """Zero thrust in hover: V_T sits on its floor, the convection delay (~4 s) exceeds the 1.5 s history."""
+    _, path = wake_fmu
+    fmu = _trimmed(path, 0.0, (0.0, 0.0, 0.0))
+    fmu.doStep(0.0, 0.02)
+    (clamps,) = fmu.getInt64([VR["clamp_count"]])
+    assert clamps > 0
+    assert np.all(np.isfinite(_probes(fmu)))
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"wake_sample_s": 0.0025}, "whole multiple of step_s"),
+    ({"wake_sample_s": float("nan")}, "whole multiple of step_s"),
+    ({"wake_history_s": 0.001}, "wake_history_s must be finite"),
+])  # fmt: skip
+def test_bad_wake_history_specs_are_refused(kwargs, message):
+    with pytest.raises(InflowConfigError, match=message):
+        FmuSpec(odd=4, even=2, step_s=0.002, probes=WAKE_PROBES, **kwargs)
