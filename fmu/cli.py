@@ -46,7 +46,7 @@ def register(sub) -> None:
     b.add_argument("--even", default="8", help="highest even harmonic M_e or 'none' (default 8)")
     b.add_argument("--probes", type=Path, help="probes.toml: [[probe]] name, x, y, z [m], hub frame")
     b.add_argument("--step", type=float, default=0.001, help="fixed internal step [s] (default 0.001)")
-    b.add_argument("--radius", type=float, default=7.315, help="rotor radius R [m] (default 7.315, AH-1S)")
+    b.add_argument("--radius", type=float, default=6.7056, help="rotor radius R [m] (default 6.7056, the AH-1S: 22 ft)")
     b.add_argument("--out", type=Path, required=True, help="output .fmu")
     b.set_defaults(execute=run_build)
     bench = sub.add_parser("bench", help="benchmarks: speed, scaling and headroom (results/bench.json)")

@@ -59,7 +59,7 @@ class FmuSpec:
     odd: int = 12
     even: int | None = 8
     step_s: float = 0.001
-    radius_m: float = 7.315  # AH-1S main rotor (44 ft diameter)
+    radius_m: float = 6.7056  # AH-1S main rotor: 44 ft diameter (the installed ah1s), 22 ft = 6.7056 m exactly
     grid_radii: int = 8
     grid_azimuths: int = 8
     default_rotor_speed: float = 33.93  # [rad/s] AH-1S, 324 rpm

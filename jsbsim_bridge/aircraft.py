@@ -51,7 +51,13 @@ class RotorGeometry:
     radius_ft: float
     nominal_rpm: float
     gear_ratio: float
+    cg_in: tuple[float, float, float]
     htail_in: tuple[float, float, float]
+    wing_in: tuple[float, float, float]  # mid semi-span of the starboard stub wing, at the aero reference height
+    fin_in: tuple[float, float, float]  # the vertical tail: its arm aft of the CG, at the tail rotor's height
+    blades: int
+    hinge_offset_ft: float
+    blade_mass_moment_slugft: float
 
 
 def stock_dir() -> Path:
@@ -103,19 +109,30 @@ def rotor_geometry(src: Path | None = None) -> RotorGeometry:
     hub = tuple(_number(block, t, "the hub") for t in ("x", "y", "z"))
     pitch = _number(block, "pitch", "the shaft")
     rotor = (src / "Engines" / "ah1s_rotor.xml").read_text()
-    htail = _htail_location(xml)
-    return RotorGeometry(hub, pitch, 0.5 * _number(rotor, "diameter", "the rotor"), _number(rotor, "nominalrpm", "rpm"),
-                         _number(rotor, "gearratio", "the gear ratio"), htail)  # fmt: skip
+    cg = _location(xml, "CG")
+    aero = _location(xml, "AERORP")
+    tr = re.search(r'<thruster file="ah1s_tail_rotor">(.*?)</thruster>', xml, re.S)
+    if not tr:
+        raise AircraftError(f"the installed {STOCK} has no tail-rotor thruster")
+    tr_z = _number(tr.group(1), "z", "the tail rotor")
+    semi_span_in = 0.5 * 12.0 * _number(xml, "wingspan", "the wing span")
+    return RotorGeometry(
+        hub_in=hub, shaft_pitch_deg=pitch, radius_ft=0.5 * _number(rotor, "diameter", "the rotor"),
+        nominal_rpm=_number(rotor, "nominalrpm", "rpm"), gear_ratio=_number(rotor, "gearratio", "the gear ratio"),
+        cg_in=cg, htail_in=(cg[0] + 12.0 * _number(xml, "htailarm", "the horizontal-tail arm"), cg[1], cg[2]),
+        wing_in=(aero[0], 0.5 * semi_span_in, aero[2]),
+        fin_in=(cg[0] + 12.0 * _number(xml, "vtailarm", "the vertical-tail arm"), 0.0, tr_z),
+        blades=int(_number(rotor, "numblades", "the blade count")),
+        hinge_offset_ft=_number(rotor, "hingeoffset", "the hinge offset"),
+        blade_mass_moment_slugft=_number(rotor, "massmoment", "the blade mass moment"),
+    )  # fmt: skip
 
 
-def _htail_location(xml: str) -> tuple[float, float, float]:
-    """The horizontal tail's position [in, structural]: the ah1s gives only its arm <htailarm> aft of the CG."""
-    cg = re.search(r'<location name="CG" unit="IN">(.*?)</location>', xml, re.S)
-    if not cg:
-        raise AircraftError(f"the installed {STOCK} has no CG location")
-    x_cg, y_cg, z_cg = (_number(cg.group(1), t, "the CG") for t in ("x", "y", "z"))
-    arm_ft = _number(xml, "htailarm", "the horizontal-tail arm")
-    return (x_cg + 12.0 * arm_ft, y_cg, z_cg)
+def _location(xml: str, name: str) -> tuple[float, float, float]:
+    m = re.search(rf'<location name="{name}" unit="IN">(.*?)</location>', xml, re.S)
+    if not m:
+        raise AircraftError(f"the installed {STOCK} has no {name} location")
+    return tuple(_number(m.group(1), t, name) for t in ("x", "y", "z"))
 
 
 def derive(root: Path, fixed_rpm: bool = False) -> Path:

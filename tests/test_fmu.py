@@ -45,7 +45,7 @@ def _slave(path, name="a"):
 
 def manoeuvre(t):
     """20 s: hover, acceleration to μ = 0.3 with a sideslip oscillation, a thrust step, a descent; rpm ±2 %."""
-    speed = min(max(t - 4.0, 0.0) / 6.0, 1.0) * 0.3 * 33.93 * 7.315
+    speed = min(max(t - 4.0, 0.0) / 6.0, 1.0) * 0.3 * 33.93 * 6.7056
     beta = math.radians(10 * math.sin(0.5 * t))
     return dict(rotor_speed=33.93 * (1 + 0.02 * math.sin(0.3 * t)), air_density=1.2,
                 freestream_x=-speed * math.cos(beta), freestream_y=-speed * math.sin(beta),
@@ -113,7 +113,7 @@ def test_simulate_fmu_hover_is_momentum_theory(fmus):
     start = {"thrust": 40000.0, "rotor_speed": 33.93}
     res = simulate_fmu(str(path), stop_time=0.1, output_interval=0.01, start_values=start,
                        output=["mean_inflow", "clamp_count"])  # fmt: skip
-    ct = 40000 / (1.225 * math.pi * 7.315**2 * (33.93 * 7.315) ** 2)
+    ct = 40000 / (1.225 * math.pi * 6.7056**2 * (33.93 * 6.7056) ** 2)
     assert res["mean_inflow"][-1] == pytest.approx(math.sqrt(ct / 2), rel=1e-12)
     assert res["clamp_count"][-1] == 0
 
@@ -312,7 +312,7 @@ def _fmpy_series(path, n_steps, h):
     rows = []
     for k in range(n_steps + 1):
         t = k * h
-        speed = min(max(t - 1.0, 0.0) / 2.0, 1.0) * 0.3 * 33.93 * 7.315
+        speed = min(max(t - 1.0, 0.0) / 2.0, 1.0) * 0.3 * 33.93 * 6.7056
         beta = 10.0 * math.pi / 180.0 * math.sin(0.5 * t)
         vals = [33.93 * (1 + 0.02 * math.sin(0.3 * t)), 1.2, -speed * math.cos(beta), -speed * math.sin(beta),
                 -6.0 if t > 3 else 0.0, 40000.0 + (5000.0 if 2.5 < t < 3.0 else 0.0), 2000 * math.sin(t),
@@ -362,7 +362,7 @@ def test_fmpy_compile_rebuilds_from_the_shipped_sources(fmus, tmp_path, fmi):
     assert proc.returncode == 0, proc.stderr[-2000:]
     res = simulate_fmu(str(path), stop_time=0.05, output_interval=0.01,
                        start_values={"thrust": 40000.0, "rotor_speed": 33.93}, output=["mean_inflow"])  # fmt: skip
-    ct = 40000 / (1.225 * math.pi * 7.315**2 * (33.93 * 7.315) ** 2)
+    ct = 40000 / (1.225 * math.pi * 6.7056**2 * (33.93 * 6.7056) ** 2)
     assert res["mean_inflow"][-1] == pytest.approx(math.sqrt(ct / 2), rel=1e-12)
 
 
@@ -445,7 +445,7 @@ def test_wrong_call_order_is_an_error(fmus):
 def test_fmi2_simulate_fmu_and_symbols(fmu2):
     res = simulate_fmu(str(fmu2), stop_time=0.1, output_interval=0.01, start_values={"thrust": 40000.0},
                        output=["mean_inflow", "disk_inflow_0"])  # fmt: skip
-    ct = 40000 / (1.225 * math.pi * 7.315**2 * (33.93 * 7.315) ** 2)
+    ct = 40000 / (1.225 * math.pi * 6.7056**2 * (33.93 * 6.7056) ** 2)
     assert res["mean_inflow"][-1] == pytest.approx(math.sqrt(ct / 2), rel=1e-12)
     binary = f"{extract(fmu2)}/binaries/linux64/rotor_inflow.so"
     syms = subprocess.run(["nm", "-D", "--defined-only", binary], capture_output=True, text=True).stdout

@@ -17,7 +17,7 @@ from inflow_core.errors import InflowConfigError
 from inflow_core.model import FiniteStateModel
 from inflow_core.wake import WakeMap
 
-R, OMEGA, RHO = 7.315, 33.93, 1.2
+R, OMEGA, RHO = 6.7056, 33.93, 1.2
 # the horizontal tail's place (aft, just below the hub) and a wing-like probe beside and below the hub [m]
 WAKE_PROBES = (Probe("tail", -7.0, 0.3, 1.0), Probe("wing", -1.0, 2.0, 1.5))
 

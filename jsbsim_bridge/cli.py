@@ -1,0 +1,45 @@
+"""``rotor-inflow sim``: registered into the CLI through the ``rotor_inflow.commands`` entry points."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def register(sub) -> None:
+    p = sub.add_parser("sim", help="fly a scenario: JSBSim's AH-1S with the inflow FMU each frame")
+    p.add_argument("scenario", help="a scenario name (scenarios/NAME.toml) or a path to a .toml")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default results/sim/NAME)")
+    p.add_argument("--budget-us", type=float, default=None, help="hard budget of the inflow step [µs]")
+    p.add_argument("--on-miss", choices=("fail", "count"), default=None, help="at a budget miss: stop or count")
+    p.add_argument("--realtime", action="store_true", help="pace the frames to the wall clock")
+    p.add_argument("--flightgear", metavar="HOST:PORT", help="send FlightGear native-FDM packets")
+    p.add_argument("--pilot-udp", type=int, metavar="PORT", help="pilot input: FlightGear generic-protocol UDP")
+    p.add_argument("--odd", type=int, default=12, help="highest odd harmonic M_o (default 12)")
+    p.add_argument("--even", default="8", help="highest even harmonic M_e or 'none' (default 8)")
+    p.add_argument("--coupling", choices=("fmu", "identity"), default="fmu",
+                   help="fmu: the FMU's wake drives the downwash; identity: FGRotor's own (the stock aircraft)")
+    p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s]")
+    p.set_defaults(execute=run_sim)
+
+
+def run_sim(args) -> int:
+    from inflow_core.errors import InflowConfigError
+
+    from .scenario import find_scenario, load_scenario
+    from .sim import RunOptions, run, summary_text
+
+    scenario = load_scenario(find_scenario(args.scenario))
+    even = None if str(args.even).lower() == "none" else args.even
+    try:
+        even = None if even is None else int(even)
+    except ValueError:
+        raise InflowConfigError(f"--even {args.even!r} must be an integer or 'none'") from None
+    if args.duration is not None and not (args.duration > 0):
+        raise InflowConfigError(f"--duration {args.duration!r} must be > 0")
+    out = args.out if args.out is not None else Path("results") / "sim" / scenario.name
+    opts = RunOptions(out=out, budget_us=args.budget_us, on_miss=args.on_miss, realtime=args.realtime,
+                      flightgear=args.flightgear, pilot_udp_port=args.pilot_udp, odd=args.odd, even=even,
+                      mode=args.coupling, duration_s=args.duration)  # fmt: skip
+    summary = run(scenario, opts)
+    print(summary_text(summary, out))
+    return 0 if summary["exit_reason"] == "completed" else 1

@@ -1,0 +1,240 @@
+"""One frame of the coupling: JSBSim's state → the FMU's inputs (SI) → doStep → the aircraft's downwash inputs.
+
+Order within a frame (``Coupling.frame``): read the aircraft's state at t (after the previous ``fdm.run()``), step
+the FMU over [t, t + dt] with those inputs held, write the FMU's wake at the horizontal tail into the bridge
+properties, then JSBSim runs [t, t + dt] with it.  The FMU's inputs therefore lag the aircraft by at most one frame
+(zero-order hold): the one frame of explicit delay.
+
+What drives what:
+* FMU inputs: rotor speed, density, the air's velocity at the hub (hub axes), FGRotor's thrust, and its hub moments
+  from flapping with hinge offset, M = ½ e N_b Ω² M_β (b1s, a1s) ([SH79] eq. 43 as FGRotor::body_moments): in
+  steady flapping the disk's aerodynamic moments equal the moments the hub passes on.
+* The ah1s has one downwash channel for the wing and the horizontal tail: θ_dw, φ_dw and the dynamic-pressure speed
+  from the FMU's induced velocity at the horizontal tail (``units.downwash_angles``), in place of FGRotor's uniform
+  v_i.  The wing and fin probes are logged.
+* ``mode="identity"`` writes FGRotor's own downwash instead (the stock aircraft, one frame late): the check that the
+  coupling itself changes nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi3 import FMU3Slave
+from rotor_inflow_fmu.generate import FmuSpec, Probe
+
+from .aircraft import RotorGeometry
+from .units import (
+    FT_M,
+    LBF_N,
+    LBFFT_NM,
+    RPM_RAD_S,
+    SLUG_FT3_KG_M3,
+    HubFrame,
+    air_velocity_at_point_body,
+    body_to_hub_point,
+    downwash_angles,
+    freestream_hub,
+    hub_frame,
+    hub_to_body,
+    structural_to_body_m,  # fmt: skip
+)
+
+PROBES = ("wing", "htail", "fin")
+FMU_INPUTS = ("rotor_speed", "air_density", "freestream_x", "freestream_y", "freestream_z", "thrust", "roll_moment",
+              "pitch_moment")  # fmt: skip
+FMU_OUTPUTS = ("lambda_0", "lambda_1c", "lambda_1s", "mean_inflow", "wake_skew", "mass_flow")
+
+
+class BridgeError(RuntimeError):
+    """The coupled run cannot go on; the message names the call that failed."""
+
+
+def frame_of(geom: RotorGeometry) -> HubFrame:
+    return hub_frame(geom.hub_in, geom.cg_in, geom.shaft_pitch_deg)
+
+
+def probe_body_m(geom: RotorGeometry) -> dict[str, np.ndarray]:
+    """The surfaces' positions relative to the CG, body axes [m]."""
+    where = {"wing": geom.wing_in, "htail": geom.htail_in, "fin": geom.fin_in}
+    return {k: structural_to_body_m(where[k], geom.cg_in) for k in PROBES}
+
+
+def fmu_spec(geom: RotorGeometry, odd: int = 12, even: int | None = 8, step_s: float = 0.001) -> FmuSpec:
+    """The FMU for this aircraft: its radius and rpm, and the three surfaces as probes (hub frame [m])."""
+    frame = frame_of(geom)
+    probes = tuple(Probe(name, *(float(c) for c in body_to_hub_point(frame, r))) for name, r in
+                   probe_body_m(geom).items())  # fmt: skip
+    return FmuSpec(odd=odd, even=even, step_s=step_s, radius_m=geom.radius_ft * FT_M,
+                   default_rotor_speed=geom.nominal_rpm * RPM_RAD_S, probes=probes)  # fmt: skip
+
+
+class FmuRotor:
+    """The FMU through fmpy's FMI 3 API, with its value references resolved once."""
+
+    def __init__(self, path, instance_name: str = "rotor") -> None:
+        self.md = read_model_description(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        missing = [n for n in (*FMU_INPUTS, *FMU_OUTPUTS) if n not in self.vr]
+        if missing:
+            raise BridgeError(f"the FMU {path} lacks the variables {missing}")
+        self.probe_vrs = {p: [self.vr[f"{p}_{c}"] for c in "uvw"] for p in PROBES if f"{p}_u" in self.vr}
+        if set(self.probe_vrs) != set(PROBES):
+            raise BridgeError(f"the FMU {path} lacks the probes {sorted(set(PROBES) - set(self.probe_vrs))}")
+        self.step_s = float(self.md.coSimulation.fixedInternalStepSize)
+        self._in = [self.vr[n] for n in FMU_INPUTS]
+        self._out = [self.vr[n] for n in FMU_OUTPUTS] + [v for p in PROBES for v in self.probe_vrs[p]]
+        ident = self.md.coSimulation.modelIdentifier
+        self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=extract(str(path)), modelIdentifier=ident,
+                             instanceName=instance_name)  # fmt: skip
+        self._call("fmi3InstantiateCoSimulation", self.fmu.instantiate)
+
+    def _call(self, name: str, fn, *args):
+        try:
+            return fn(*args)
+        except Exception as exc:  # fmpy raises on fmi3Error / fmi3Fatal
+            raise BridgeError(f"{name} failed: {exc}") from exc
+
+    def enter_initialization(self, rotation_sense: float = 1.0) -> None:
+        self._call("fmi3EnterInitializationMode", lambda: self.fmu.enterInitializationMode(startTime=0.0))
+        self._call("fmi3SetFloat64", self.fmu.setFloat64, [self.vr["rotation_sense"]], [rotation_sense])
+        self.initializing = True
+
+    def preview(self, inputs: dict[str, float]) -> dict[str, float | np.ndarray]:
+        """In initialisation mode: the FMU's steady state of these inputs (its initial unknowns)."""
+        self._call("fmi3SetFloat64", self.fmu.setFloat64, self._in, [inputs[n] for n in FMU_INPUTS])
+        return self.outputs()
+
+    def exit_initialization(self, inputs: dict[str, float]) -> dict[str, float | np.ndarray]:
+        self._call("fmi3SetFloat64", self.fmu.setFloat64, self._in, [inputs[n] for n in FMU_INPUTS])
+        self._call("fmi3ExitInitializationMode", self.fmu.exitInitializationMode)
+        self.initializing = False
+        return self.outputs()
+
+    def step(self, t: float, dt: float, inputs: dict[str, float]) -> dict[str, float | np.ndarray]:
+        self._call("fmi3SetFloat64", self.fmu.setFloat64, self._in, [inputs[n] for n in FMU_INPUTS])
+        try:
+            self.fmu.doStep(t, dt)
+        except Exception as exc:
+            raise BridgeError(f"fmi3DoStep(t = {t:.6f} s, dt = {dt:g} s) failed: {exc}") from exc
+        return self.outputs()
+
+    def outputs(self) -> dict[str, float | np.ndarray]:
+        y = self._call("fmi3GetFloat64", self.fmu.getFloat64, self._out)
+        out: dict[str, float | np.ndarray] = dict(zip(FMU_OUTPUTS, y[: len(FMU_OUTPUTS)], strict=True))
+        k = len(FMU_OUTPUTS)
+        for i, p in enumerate(PROBES):
+            out[p] = np.array(y[k + 3 * i : k + 3 * i + 3])
+        return out
+
+    def close(self) -> None:
+        try:
+            self.fmu.terminate()
+        except Exception:  # noqa: BLE001 - terminate after an error may itself fail; freeing must still happen
+            pass
+        self.fmu.freeInstance()
+
+
+@dataclass
+class Nodes:
+    """Cached JSBSim property nodes (a node access costs ~80 ns, a string lookup ~100 ns and a parse)."""
+
+    fdm: object
+
+    def __post_init__(self) -> None:
+        pm = self.fdm.get_property_manager()
+
+        def node(name: str):
+            n = pm.get_node(name, False)
+            if n is None:
+                raise BridgeError(f"JSBSim has no property {name!r}")
+            return n
+
+        self.uvw = [node(f"velocities/{c}-aero-fps") for c in "uvw"]
+        self.pqr = [node(f"velocities/{c}-aero-rad_sec") for c in "pqr"]
+        self.rho = node("atmosphere/rho-slugs_ft3")
+        self.rpm = node("propulsion/engine/rotor-rpm")
+        self.thrust = node("propulsion/engine/thrust-lbs")
+        self.a1s = node("propulsion/engine/a1-rad")
+        self.b1s = node("propulsion/engine/b1-rad")
+        self.vt = node("velocities/vt-fps")
+        self.fg = {k: node(f"propulsion/engine/{k}") for k in ("theta-downwash-rad", "phi-downwash-rad", "vi-fps",
+                                                                 "induced-inflow-ratio")}  # fmt: skip
+        self.out = {k: node(f"bridge/{k}") for k in ("theta-downwash-rad", "phi-downwash-rad", "vi-fps")}
+
+
+class Coupling:
+    def __init__(self, fdm, fmu: FmuRotor | None, geom: RotorGeometry, mode: str = "fmu") -> None:
+        if mode not in ("fmu", "identity"):
+            raise BridgeError(f"coupling mode {mode!r}: allowed 'fmu' or 'identity'")
+        if mode == "fmu" and fmu is None:
+            raise BridgeError("coupling mode 'fmu' needs an FMU")
+        self.fdm, self.fmu, self.geom, self.mode = fdm, fmu, geom, mode
+        self.nodes = Nodes(fdm)
+        self.frame_hub = frame_of(geom)
+        self.r_body = probe_body_m(geom)
+        self.last: dict[str, float | np.ndarray] = {}
+
+    def fmu_inputs(self) -> dict[str, float]:
+        """The FMU's inputs from the aircraft's current state, SI (the one conversion, units.py)."""
+        n = self.nodes
+        uvw = [x.get_double_value() for x in n.uvw]
+        pqr = [x.get_double_value() for x in n.pqr]
+        omega = n.rpm.get_double_value() * RPM_RAD_S
+        f = freestream_hub(self.frame_hub, uvw, pqr)
+        g = self.geom
+        # hub moments of the offset hinge ([SH79] eq. 43, FGRotor::body_moments) [lbf·ft → N·m]
+        mf = 0.5 * g.hinge_offset_ft * g.blades * omega * omega * g.blade_mass_moment_slugft
+        return {
+            "rotor_speed": omega, "air_density": n.rho.get_double_value() * SLUG_FT3_KG_M3,
+            "freestream_x": float(f[0]), "freestream_y": float(f[1]), "freestream_z": float(f[2]),
+            "thrust": n.thrust.get_double_value() * LBF_N,
+            "roll_moment": mf * n.b1s.get_double_value() * LBFFT_NM,
+            "pitch_moment": mf * n.a1s.get_double_value() * LBFFT_NM,
+        }  # fmt: skip
+
+    def begin_trim(self, rotation_sense: float = 1.0) -> None:
+        """Before trimming: the FMU in initialisation mode, so that each trim frame sees its steady state."""
+        if self.fmu is not None:
+            self.fmu.enter_initialization(rotation_sense)
+
+    def trim_frame(self) -> None:
+        """One settling frame of the trim: the FMU's steady state of the current inputs drives the aircraft."""
+        if self.fmu is not None:
+            self.last = self.fmu.preview(self.fmu_inputs())
+        self._write()
+
+    def start(self) -> None:
+        """After the trim: the FMU starts from the steady state of the trimmed aircraft."""
+        if self.fmu is not None:
+            self.last = self.fmu.exit_initialization(self.fmu_inputs())
+        self._write()
+
+    def frame(self, t: float, dt: float) -> dict[str, float | np.ndarray]:
+        """Step the FMU over the frame and write the aircraft's downwash inputs (before ``fdm.run()``)."""
+        if self.fmu is not None:
+            self.last = self.fmu.step(t, dt, self.fmu_inputs())
+        self._write()
+        return self.last
+
+    def _write(self) -> None:
+        n = self.nodes
+        if self.mode == "identity" or self.fmu is None:
+            for k in n.out:
+                n.out[k].set_double_value(n.fg[k].get_double_value())
+            return
+        uvw = [x.get_double_value() for x in n.uvw]
+        pqr = [x.get_double_value() for x in n.pqr]
+        air = air_velocity_at_point_body(uvw, pqr, self.r_body["htail"])
+        induced = hub_to_body(self.frame_hub, self.last["htail"])
+        theta, phi, speed = downwash_angles(air, induced)
+        n.out["theta-downwash-rad"].set_double_value(theta)
+        n.out["phi-downwash-rad"].set_double_value(phi)
+        # aero/downwash-qbar-psf = ½ρ(v_i + V_t)²: v_i such that v_i + V_t is the local speed at the tail
+        n.out["vi-fps"].set_double_value(speed / FT_M - n.vt.get_double_value())
+        for k in n.out:
+            if not math.isfinite(n.out[k].get_double_value()):
+                raise BridgeError(f"bridge/{k} is not finite at this frame")

@@ -1,0 +1,245 @@
+"""``rotor-inflow sim SCENARIO``: the AH-1S flown in JSBSim with the inflow FMU stepped every frame.
+
+Per frame: pilot inputs (the scenario's offsets from trim, plus a UDP pilot stream if given) → the coupling step
+(FMU doStep, timed against the hard budget) → ``fdm.run()`` → a CSV row (streamed, flushed every second).  The run
+ends at the scenario's duration, at a budget miss with ``--on-miss fail``, or when the FMU or JSBSim fails; in every
+case what was recorded is saved with ``summary.json`` (its ``exit_reason`` says which) and the plots.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import jsbsim
+
+from .aircraft import DERIVED, derive, rotor_geometry
+from .budget import BudgetMiss, BudgetMonitor
+from .coupling import PROBES, BridgeError, Coupling, FmuRotor, fmu_spec
+from .scenario import Scenario
+from .trim import trim
+
+#: the pilot's controls: the scenario's names → JSBSim's command properties (normalised stick)
+PILOT_COMMANDS = {"collective": "fcs/collective-cmd-norm", "lateral": "fcs/aileron-cmd-norm",
+                  "longitudinal": "fcs/elevator-cmd-norm", "pedal": "fcs/rudder-cmd-norm"}  # fmt: skip
+#: the bridge's internal FMU step: a whole fraction of 1/60, 1/120 and 1/240 s
+FMU_STEP_S = 1.0 / 240.0
+CSV_FLUSH_S = 1.0
+
+STATE_COLUMNS = {
+    "h_ft": "position/h-sl-ft", "u_fps": "velocities/u-fps", "v_fps": "velocities/v-fps", "w_fps": "velocities/w-fps",
+    "vdown_fps": "velocities/v-down-fps", "vc_kt": "velocities/vc-kts", "theta_deg": "attitude/theta-deg",
+    "phi_deg": "attitude/phi-deg", "psi_deg": "attitude/psi-deg", "p_rps": "velocities/p-rad_sec",
+    "q_rps": "velocities/q-rad_sec", "r_rps": "velocities/r-rad_sec", "rotor_rpm": "propulsion/engine/rotor-rpm",
+    "thrust_lbs": "propulsion/engine/thrust-lbs", "fg_nu": "propulsion/engine/induced-inflow-ratio",
+    "fg_vi_fps": "propulsion/engine/vi-fps", "fg_theta_dw_rad": "propulsion/engine/theta-downwash-rad",
+    "bridge_theta_dw_rad": "bridge/theta-downwash-rad", "bridge_vi_fps": "bridge/vi-fps",
+    "moment_m_aero_lbsft": "moments/m-aero-lbsft",
+}  # fmt: skip
+
+
+@dataclass
+class RunOptions:
+    out: Path
+    budget_us: float | None = None
+    on_miss: str | None = None
+    realtime: bool = False
+    flightgear: str | None = None
+    pilot_udp_port: int | None = None
+    odd: int = 12
+    even: int | None = 8
+    mode: str = "fmu"
+    duration_s: float | None = None
+    fmu_cache: Path = field(default_factory=lambda: Path("build") / "fmu")
+    clock_ns: object = time.perf_counter_ns
+
+
+def cached_fmu(spec, cache: Path) -> Path:
+    """Build the FMU for this spec once (its token names it: the same spec gives the same file)."""
+    from rotor_inflow_fmu.build import build_fmu
+
+    path = cache / f"rotor_inflow_{spec.token().strip('{}')}.fmu"
+    if not path.exists():
+        cache.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        build_fmu(spec, tmp)
+        tmp.replace(path)
+    return path
+
+
+def make_fdm(root: Path, rate_hz: int):
+    fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
+    fdm.set_debug_level(0)
+    fdm.set_aircraft_path(str(root / "aircraft"))
+    fdm.set_dt(1.0 / rate_hz)  # before load_model (JSBSim sizes its filters from it)
+    if not fdm.load_model(DERIVED):
+        raise BridgeError(f"JSBSim could not load {DERIVED} from {root}")
+    return fdm
+
+
+def _checked_set(fdm, prop: str, value: float) -> None:
+    """JSBSim ignores writes to read-only properties and makes a new node for a misspelt name: read back."""
+    fdm[prop] = value
+    if not math.isclose(fdm[prop], value, rel_tol=1e-12, abs_tol=1e-12):
+        raise BridgeError(f"writing {prop} = {value!r} did not take (read back {fdm[prop]!r})")
+
+
+def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
+    """Aircraft, FMU, trim: the aircraft trimmed at the scenario's initial condition, the FMU at its steady state."""
+    geom = rotor_geometry()
+    root = derive(workdir, fixed_rpm=scenario.fixed_rpm)
+    fdm = make_fdm(root, scenario.rate_hz)
+    _checked_set(fdm, "ic/h-sl-ft", scenario.initial.altitude_ft)
+    fdm.run_ic()
+    if scenario.fixed_rpm:
+        _checked_set(fdm, "propulsion/engine/x-rpm-dict", geom.nominal_rpm * geom.gear_ratio)
+    else:
+        _checked_set(fdm, "fcs/rpm-governor-active-norm", 1.0)
+    _checked_set(fdm, "propulsion/engine/set-running", 1.0)
+    _checked_set(fdm, "fcs/throttle-cmd-norm", 1.0)
+    fmu = None
+    if opts.mode == "fmu":
+        spec = fmu_spec(geom, odd=opts.odd, even=opts.even, step_s=FMU_STEP_S)
+        fmu = FmuRotor(cached_fmu(spec, opts.fmu_cache))
+    coupling = Coupling(fdm, fmu, geom, mode=opts.mode)
+    coupling.begin_trim()
+    ic = scenario.initial
+    result = trim(fdm, coupling, ic.altitude_ft, ic.speed_kt, ic.heading_deg, ic.climb_fpm)
+    if scenario.afcs:  # attitude hold about the trimmed attitude (the ah1s AFCS)
+        # theta and phi through trim_control's manual inputs: it writes ap/afcs/{theta,phi}-trim-rad every frame
+        _checked_set(fdm, "ap/afcs/manual/theta-trim-rad", result.theta_rad)
+        _checked_set(fdm, "ap/afcs/manual/phi-trim-rad", result.phi_rad)
+        _checked_set(fdm, "ap/afcs/psi-trim-rad", math.radians(ic.heading_deg))
+        # the roll and pitch channels also feed back the stick from its trimmed position (systems/afcs.xml)
+        _checked_set(fdm, "ap/afcs/longitudinal-trim", fdm["fcs/longitudinal-gain"])
+        _checked_set(fdm, "ap/afcs/lateral-trim", fdm["fcs/lateral-gain"])
+        for ch in ("roll", "pitch", "yaw"):
+            _checked_set(fdm, f"ap/afcs/{ch}-channel-active-norm", 1.0)
+    coupling.start()
+    return fdm, coupling, result
+
+
+def run(scenario: Scenario, opts: RunOptions) -> dict:
+    """Fly the scenario; write frames.csv, summary.json and the plots into opts.out; return the summary."""
+    from .flightgear import FlightGearSender, PilotInputReceiver, parse_host_port
+
+    opts.out.mkdir(parents=True, exist_ok=True)
+    budget = BudgetMonitor(opts.budget_us if opts.budget_us is not None else scenario.budget_us,
+                           opts.on_miss or scenario.on_miss, clock_ns=opts.clock_ns)  # fmt: skip
+    duration = opts.duration_s if opts.duration_s is not None else scenario.duration_s
+    dt = 1.0 / scenario.rate_hz
+    summary: dict = {"scenario": scenario.name, "rate_hz": scenario.rate_hz, "coupling": opts.mode,
+                     "truncation": [opts.odd, opts.even]}  # fmt: skip
+    sender = FlightGearSender(*parse_host_port(opts.flightgear)) if opts.flightgear else None
+    pilot = PilotInputReceiver(opts.pilot_udp_port) if opts.pilot_udp_port is not None else None
+    lateness: list[float] = []
+    exit_reason = "completed"
+    frames_path = opts.out / "frames.csv"
+    with tempfile.TemporaryDirectory(prefix="rotor_inflow_ac_") as work, frames_path.open("w", newline="") as fh:
+        coupling = None
+        try:
+            fdm, coupling, trim_result = prepare(scenario, opts, Path(work))
+            summary["trim"] = trim_result.as_dict()
+            trimmed = {c: fdm[p] for c, p in PILOT_COMMANDS.items()}
+            writer = csv.writer(fh)
+            header = (["t_s", *STATE_COLUMNS, *(f"cmd_{c}" for c in PILOT_COMMANDS), "lambda_0", "lambda_1c",
+                       "lambda_1s", "mean_inflow", "wake_skew_rad", *(f"{p}_{c}_ms" for p in PROBES for c in "uvw"),
+                       "inflow_step_us", "frame_us"])  # fmt: skip
+            writer.writerow(header)
+            nodes = {k: fdm.get_property_manager().get_node(p, False) for k, p in STATE_COLUMNS.items()}
+            cmd_nodes = {c: fdm.get_property_manager().get_node(p, False) for c, p in PILOT_COMMANDS.items()}
+            n_frames = int(round(duration / dt))
+            last_flush = 0.0
+            wall0 = time.perf_counter()
+            power_cut = False
+            for k in range(n_frames):
+                t = k * dt
+                f0 = budget.now()
+                offsets = scenario.controls_at(t)
+                if pilot is not None:
+                    pilot.poll()  # non-blocking; the newest sample holds until the next arrives
+                    for c, v in (pilot.latest or {}).items():
+                        offsets[c.removesuffix("_norm")] += v
+                for c, node in cmd_nodes.items():
+                    node.set_double_value(trimmed[c] + offsets[c])
+                if scenario.power_off_at_s is not None and t >= scenario.power_off_at_s and not power_cut:
+                    _checked_set(fdm, "fcs/throttle-cmd-norm", 0.0)
+                    _checked_set(fdm, "fcs/rpm-governor-active-norm", 0.0)
+                    power_cut = True
+                i0 = budget.now()
+                out = coupling.frame(t, dt)
+                i1 = budget.now()
+                if not fdm.run():
+                    raise BridgeError(f"fdm.run() returned false at t = {t:.4f} s")
+                f1 = budget.now()
+                row = [t + dt, *(n.get_double_value() for n in nodes.values()),
+                       *(n.get_double_value() for n in cmd_nodes.values())]  # fmt: skip
+                row += [out.get(x, float("nan")) for x in ("lambda_0", "lambda_1c", "lambda_1s", "mean_inflow",
+                                                            "wake_skew")]  # fmt: skip
+                row += [float(v) for p in PROBES for v in (out[p] if p in out else (math.nan,) * 3)]
+                row += [(i1 - i0) / 1000.0, (f1 - f0) / 1000.0]
+                writer.writerow(row)
+                if t - last_flush >= CSV_FLUSH_S:
+                    fh.flush()
+                    last_flush = t
+                if sender is not None:
+                    sender.send(_fdm_packet(fdm))
+                budget.record(i0, i1, f0, f1)  # raises BudgetMiss with on_miss = "fail"
+                if opts.realtime:
+                    ahead = (t + dt) - (time.perf_counter() - wall0)
+                    if ahead > 0:
+                        time.sleep(ahead)
+                    else:
+                        lateness.append(-ahead * 1e6)  # behind the wall clock: catch up (no sleep)
+        except BudgetMiss as exc:
+            exit_reason = f"budget miss: {exc}"
+        except BridgeError as exc:
+            exit_reason = f"error: {exc}"
+        finally:
+            fh.flush()
+            if coupling is not None and coupling.fmu is not None:
+                coupling.fmu.close()
+            if sender is not None:
+                sender.close()
+            if pilot is not None:
+                pilot.close()
+    summary.update(budget.report())
+    summary["exit_reason"] = exit_reason
+    if opts.realtime:
+        summary["realtime"] = {"late_frames": len(lateness), "max_lateness_us": max(lateness, default=0.0)}
+    (opts.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    from .plots import write_plots
+
+    summary["plots"] = [str(p) for p in write_plots(frames_path, budget, opts.out)]
+    (opts.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
+def _fdm_packet(fdm) -> dict:
+    """The aircraft's state for FlightGear's native-FDM packet (SI, radians)."""
+    ft = 0.3048
+    return {
+        "lon_rad": fdm["position/long-gc-rad"], "lat_rad": fdm["position/lat-gc-rad"],
+        "alt_m": fdm["position/h-sl-ft"] * ft, "agl_m": fdm["position/h-agl-ft"] * ft,
+        "phi_rad": fdm["attitude/phi-rad"], "theta_rad": fdm["attitude/theta-rad"], "psi_rad": fdm["attitude/psi-rad"],
+        "alpha_rad": fdm["aero/alpha-rad"], "beta_rad": fdm["aero/beta-rad"],
+        "v_north_mps": fdm["velocities/v-north-fps"] * ft, "v_east_mps": fdm["velocities/v-east-fps"] * ft,
+        "v_down_mps": fdm["velocities/v-down-fps"] * ft, "vcas_mps": fdm["velocities/vc-fps"] * ft,
+        "num_engines": 1, "rpm": [fdm["propulsion/engine/rotor-rpm"]],
+    }  # fmt: skip
+
+
+def summary_text(summary: dict, out: Path) -> str:
+    s = summary["inflow_step_us"]
+    fits = ", ".join(f"{hz} Hz" for hz in summary.get("fits_frame_rates_hz", [])) or "none"
+    return (f"{summary['scenario']}: {summary['frames']} frames, exit: {summary['exit_reason']}\n"
+            f"inflow step [µs]: p50 {s['p50']:.1f}, p99 {s['p99']:.1f}, p99.9 {s['p999']:.1f}, max {s['max']:.1f}; "
+            f"budget {s['budget_us']:g} µs, misses {s['misses']}\n"
+            f"whole frame max {summary['frame_us']['max']:.1f} µs: fits {fits}\n"
+            f"plots and frames.csv in {out}/")  # fmt: skip
+

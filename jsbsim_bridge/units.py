@@ -1,0 +1,91 @@
+"""Units and frames between JSBSim (English units, body and structural frames) and the FMU (SI, hub frame).
+
+The one place where the bridge converts: everything past this module is SI.
+
+Frames:
+* JSBSim structural: x aft, y right, z up [in], from the model's origin.
+* JSBSim body: x forward, y right, z down, at the CG.
+* FMU hub (README, THEORY conventions): x to the nose, y to starboard, z down the shaft, at the hub.  For a shaft
+  tilted forward by ``shaft_tilt_rad`` the hub frame is the body frame turned about y by that angle.
+
+JSBSim's thruster ``<orient>`` pitch of 90° points the rotor's thrust axis up the body −z axis: an untilted shaft.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+FT_M = 0.3048  # [m/ft] exact
+IN_M = 0.0254  # [m/in] exact
+LBF_N = 4.4482216152605  # [N/lbf] exact (0.45359237 kg × 9.80665 m/s²)
+SLUG_FT3_KG_M3 = 515.378818  # [kg/m³ per slug/ft³]
+LBFFT_NM = LBF_N * FT_M  # [N·m per lbf·ft]
+KT_MS = 1852.0 / 3600.0  # [m/s per kt] exact
+RPM_RAD_S = 2.0 * math.pi / 60.0  # [rad/s per rpm]
+
+
+@dataclass(frozen=True)
+class HubFrame:
+    """Where the hub is and how the shaft points (from the installed aircraft, jsbsim_bridge.aircraft)."""
+
+    hub_from_cg_body_m: np.ndarray  # the hub relative to the CG, body axes [m]
+    shaft_tilt_rad: float  # forward tilt of the shaft from the body −z axis [rad]
+
+    @property
+    def body_to_hub(self) -> np.ndarray:
+        """Rotation matrix: v_hub = body_to_hub @ v_body."""
+        c, s = math.cos(self.shaft_tilt_rad), math.sin(self.shaft_tilt_rad)
+        # thrust axis (sin τ, 0, −cos τ) in body axes: hub z = (−sin τ, 0, cos τ), hub x = (cos τ, 0, sin τ)
+        return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def structural_to_body_m(point_in, cg_in) -> np.ndarray:
+    """A structural point [in] relative to the CG [in], in body axes [m]."""
+    d = (np.asarray(point_in, float) - np.asarray(cg_in, float)) * IN_M
+    return np.array([-d[0], d[1], -d[2]])
+
+
+def hub_frame(hub_in, cg_in, orient_pitch_deg: float) -> HubFrame:
+    """The hub frame of a JSBSim rotor thruster at ``hub_in`` with ``<orient><pitch>``: 90° = untilted; the pitch
+    turns the thrust axis up from the nose, so below 90° it leans forward (tilt τ = 90° − pitch)."""
+    return HubFrame(structural_to_body_m(hub_in, cg_in), math.radians(90.0 - orient_pitch_deg))
+
+
+def air_velocity_at_point_body(v_aero_body_fps, omega_body_rad_s, r_body_m) -> np.ndarray:
+    """The air's velocity relative to a point of the aircraft, body axes [m/s].
+
+    ``v_aero_body_fps``: the aircraft's velocity relative to the air at the CG (JSBSim velocities/{u,v,w}-aero-fps);
+    the point moves at v + ω × r, so the air relative to it is −(v + ω × r).
+    """
+    v = np.asarray(v_aero_body_fps, float) * FT_M
+    return -(v + np.cross(np.asarray(omega_body_rad_s, float), np.asarray(r_body_m, float)))
+
+
+def freestream_hub(frame: HubFrame, v_aero_body_fps, omega_body_rad_s) -> np.ndarray:
+    """The FMU's ``freestream_x/y/z`` [m/s]: the air relative to the hub, hub axes."""
+    return frame.body_to_hub @ air_velocity_at_point_body(v_aero_body_fps, omega_body_rad_s, frame.hub_from_cg_body_m)
+
+
+def hub_to_body(frame: HubFrame, v_hub) -> np.ndarray:
+    return frame.body_to_hub.T @ np.asarray(v_hub, float)
+
+
+def body_to_hub_point(frame: HubFrame, r_body_m) -> np.ndarray:
+    """A point relative to the CG in body axes [m], as the FMU's probe position (from the hub, hub axes)."""
+    return frame.body_to_hub @ (np.asarray(r_body_m, float) - frame.hub_from_cg_body_m)
+
+
+def downwash_angles(air_rel_body_ms: np.ndarray, induced_body_ms: np.ndarray) -> tuple[float, float, float]:
+    """The ah1s's downwash inputs from the local flow at a surface: θ_dw, φ_dw [rad] and the speed [m/s].
+
+    FGRotor (CalcStatePart1): θ_dw = atan2(−u, v_i − w), φ_dw = atan2(v, v_i − w), with (u, v, w) the aircraft's
+    velocity relative to the air and v_i the (downward) induced velocity: the direction of the air relative to the
+    surface, (−u, −v, v_i − w), measured from the body z axis, positive forward and to the left.  Here the induced
+    velocity is the FMU's at the surface, all three components, so the same formula reads the local vector
+    a = air_rel + induced: θ_dw = atan2(a_x, a_z), φ_dw = atan2(−a_y, a_z).
+    """
+    a = np.asarray(air_rel_body_ms, float) + np.asarray(induced_body_ms, float)
+    return math.atan2(a[0], a[2]), math.atan2(-a[1], a[2]), float(np.linalg.norm(a))
