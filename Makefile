@@ -19,7 +19,7 @@ test: install
 	$(BIN)/python -m pytest
 
 demo: install
-	$(BIN)/rotor-inflow demo --out results
+	$(BIN)/rotor-inflow sim accel_hover_to_100kt --out results/demo
 
 clean:
 	rm -rf $(VENV) build *.egg-info results

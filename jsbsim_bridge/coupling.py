@@ -76,6 +76,7 @@ class FmuRotor:
     """The FMU through fmpy's FMI 3 API, with its value references resolved once."""
 
     def __init__(self, path, instance_name: str = "rotor") -> None:
+        self.path = str(path)
         self.md = read_model_description(str(path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         missing = [n for n in (*FMU_INPUTS, *FMU_OUTPUTS) if n not in self.vr]

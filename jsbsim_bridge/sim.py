@@ -9,6 +9,7 @@ case what was recorded is saved with ``summary.json`` (its ``exit_reason`` says 
 from __future__ import annotations
 
 import csv
+import gc
 import json
 import math
 import tempfile
@@ -18,17 +19,25 @@ from pathlib import Path
 
 import jsbsim
 
+from inflow_core.errors import InflowConfigError
+
 from .aircraft import DERIVED, derive, rotor_geometry
 from .budget import BudgetMiss, BudgetMonitor
 from .coupling import PROBES, BridgeError, Coupling, FmuRotor, fmu_spec
 from .scenario import Scenario
-from .trim import trim
+from .trim import TRIM_CONTROLS, set_ic, trim
 
 #: the pilot's controls: the scenario's names → JSBSim's command properties (normalised stick)
-PILOT_COMMANDS = {"collective": "fcs/collective-cmd-norm", "lateral": "fcs/aileron-cmd-norm",
+#: The collective goes through the (linear, unclipped) collective trim input: the pilot's fcs/collective-cmd-norm
+#: passes an S-shaped table over [0, 1] (rotor_control.xml), which holds every offset below 0 at 0.
+PILOT_COMMANDS = {"collective": "fcs/manual/collective-trim-cmd-norm", "lateral": "fcs/aileron-cmd-norm",
                   "longitudinal": "fcs/elevator-cmd-norm", "pedal": "fcs/rudder-cmd-norm"}  # fmt: skip
-#: the bridge's internal FMU step: a whole fraction of 1/60, 1/120 and 1/240 s
-FMU_STEP_S = 1.0 / 240.0
+
+def fmu_step_s(rate_hz: int) -> float:
+    """The FMU's fixed internal step: one per frame (Ω dt = 0.14–0.57 rad for 240–60 Hz, inside the core's
+    L-stable range of 0.01–1.5 rad), so a frame costs one core step."""
+    return 1.0 / rate_hz
+
 CSV_FLUSH_S = 1.0
 
 STATE_COLUMNS = {
@@ -89,27 +98,69 @@ def _checked_set(fdm, prop: str, value: float) -> None:
         raise BridgeError(f"writing {prop} = {value!r} did not take (read back {fdm[prop]!r})")
 
 
-def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
-    """Aircraft, FMU, trim: the aircraft trimmed at the scenario's initial condition, the FMU at its steady state."""
-    geom = rotor_geometry()
-    root = derive(workdir, fixed_rpm=scenario.fixed_rpm)
-    fdm = make_fdm(root, scenario.rate_hz)
-    _checked_set(fdm, "ic/h-sl-ft", scenario.initial.altitude_ft)
-    fdm.run_ic()
-    if scenario.fixed_rpm:
-        _checked_set(fdm, "propulsion/engine/x-rpm-dict", geom.nominal_rpm * geom.gear_ratio)
-    else:
-        _checked_set(fdm, "fcs/rpm-governor-active-norm", 1.0)
+#: governed rotor: seconds of spin-up with the aircraft held (forces/hold-down) at the trimmed controls
+SPIN_UP_S = 12.0
+
+
+def _engine_on(fdm) -> None:
     _checked_set(fdm, "propulsion/engine/set-running", 1.0)
     _checked_set(fdm, "fcs/throttle-cmd-norm", 1.0)
+
+
+def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
+    """Aircraft, FMU, trim: the aircraft trimmed at the scenario's initial condition, the FMU at its steady state.
+
+    The trim needs a rotor speed that does not move while the integration is suspended, and JSBSim's ``run_ic``
+    puts a governed rotor back to 1 rpm.  So the trim is always made on the fixed-rpm variant.  For a governed
+    scenario the governed aircraft is then set to the trimmed attitude and controls and held (``forces/hold-down``)
+    while its governor spins the rotor up; the fixed-rpm variant is trimmed again at the speed the governor settled
+    on (it droops ~5 rpm below nominal), and its controls are applied before the hold is released.
+    """
+    geom = rotor_geometry()
+    ic = scenario.initial
+    if not scenario.fixed_rpm and (ic.speed_kt != 0.0 or ic.climb_fpm != 0.0):
+        raise InflowConfigError(
+            f"scenario {scenario.name!r}: a governed rotor (fixed_rpm = false) starts only from hover (speed_kt = 0, "
+            f"climb_fpm = 0), got {ic.speed_kt:g} kt, {ic.climb_fpm:g} fpm: JSBSim's run_ic resets a governed rotor "
+            "to 1 rpm and the spin-up under forces/hold-down holds the velocity at zero; use fixed_rpm = true"
+        )
+    fixed_root = derive(workdir / "fixed", fixed_rpm=True)
+    fdm = make_fdm(fixed_root, scenario.rate_hz)
+    _checked_set(fdm, "ic/h-sl-ft", ic.altitude_ft)
+    fdm.run_ic()
+    _checked_set(fdm, "propulsion/engine/x-rpm-dict", geom.nominal_rpm * geom.gear_ratio)
+    _engine_on(fdm)
     fmu = None
     if opts.mode == "fmu":
-        spec = fmu_spec(geom, odd=opts.odd, even=opts.even, step_s=FMU_STEP_S)
+        spec = fmu_spec(geom, odd=opts.odd, even=opts.even, step_s=fmu_step_s(scenario.rate_hz))
         fmu = FmuRotor(cached_fmu(spec, opts.fmu_cache))
     coupling = Coupling(fdm, fmu, geom, mode=opts.mode)
     coupling.begin_trim()
-    ic = scenario.initial
     result = trim(fdm, coupling, ic.altitude_ft, ic.speed_kt, ic.heading_deg, ic.climb_fpm)
+    if not scenario.fixed_rpm:
+        gov = make_fdm(derive(workdir / "governed", fixed_rpm=False), scenario.rate_hz)
+        set_ic(gov, theta=result.theta_rad, phi=result.phi_rad, **_ic_dict(ic))
+        gov.run_ic()
+        _engine_on(gov)
+        _checked_set(gov, "fcs/rpm-governor-active-norm", 1.0)
+        _checked_set(gov, "forces/hold-down", 1.0)
+        for prop, v in zip(TRIM_CONTROLS, result.controls, strict=True):
+            _checked_set(gov, prop, v)
+        gcoupling = Coupling(gov, fmu, geom, mode=opts.mode)
+        for _ in range(int(SPIN_UP_S * scenario.rate_hz)):
+            gcoupling.trim_frame()
+            gov.run()
+        rpm = gov["propulsion/engine/rotor-rpm"]
+        _checked_set(fdm, "propulsion/engine/x-rpm-dict", rpm * geom.gear_ratio)
+        result = trim(fdm, coupling, ic.altitude_ft, ic.speed_kt, ic.heading_deg, ic.climb_fpm,
+                      x0=[*result.controls, result.theta_rad, result.phi_rad])  # fmt: skip
+        for prop, v in zip(TRIM_CONTROLS, result.controls, strict=True):
+            _checked_set(gov, prop, v)
+        for _ in range(scenario.rate_hz):  # 1 s more at the final controls
+            gcoupling.trim_frame()
+            gov.run()
+        _checked_set(gov, "forces/hold-down", 0.0)
+        fdm, coupling = gov, gcoupling
     if scenario.afcs:  # attitude hold about the trimmed attitude (the ah1s AFCS)
         # theta and phi through trim_control's manual inputs: it writes ap/afcs/{theta,phi}-trim-rad every frame
         _checked_set(fdm, "ap/afcs/manual/theta-trim-rad", result.theta_rad)
@@ -122,6 +173,11 @@ def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
             _checked_set(fdm, f"ap/afcs/{ch}-channel-active-norm", 1.0)
     coupling.start()
     return fdm, coupling, result
+
+
+def _ic_dict(ic) -> dict:
+    return {"altitude_ft": ic.altitude_ft, "speed_kt": ic.speed_kt, "heading_deg": ic.heading_deg,
+            "climb_fpm": ic.climb_fpm}  # fmt: skip
 
 
 def run(scenario: Scenario, opts: RunOptions) -> dict:
@@ -145,6 +201,7 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
         try:
             fdm, coupling, trim_result = prepare(scenario, opts, Path(work))
             summary["trim"] = trim_result.as_dict()
+            summary["fmu"] = coupling.fmu.path if coupling.fmu is not None else None
             trimmed = {c: fdm[p] for c, p in PILOT_COMMANDS.items()}
             writer = csv.writer(fh)
             header = (["t_s", *STATE_COLUMNS, *(f"cmd_{c}" for c in PILOT_COMMANDS), "lambda_0", "lambda_1c",
@@ -157,6 +214,11 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
             last_flush = 0.0
             wall0 = time.perf_counter()
             power_cut = False
+            # no garbage collection inside the frames: a collection of the long-lived objects costs milliseconds
+            # (measured: 4 ms every ~25 frames); the loop allocates little, so it runs after the run instead
+            gc.collect()
+            gc.freeze()
+            gc.disable()
             for k in range(n_frames):
                 t = k * dt
                 f0 = budget.now()
@@ -201,6 +263,8 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
         except BridgeError as exc:
             exit_reason = f"error: {exc}"
         finally:
+            gc.enable()
+            gc.unfreeze()
             fh.flush()
             if coupling is not None and coupling.fmu is not None:
                 coupling.fmu.close()
@@ -237,7 +301,8 @@ def _fdm_packet(fdm) -> dict:
 def summary_text(summary: dict, out: Path) -> str:
     s = summary["inflow_step_us"]
     fits = ", ".join(f"{hz} Hz" for hz in summary.get("fits_frame_rates_hz", [])) or "none"
-    return (f"{summary['scenario']}: {summary['frames']} frames, exit: {summary['exit_reason']}\n"
+    fmu = f"FMU: {summary['fmu']}\n" if summary.get("fmu") else ""
+    return (f"{fmu}{summary['scenario']}: {summary['frames']} frames, exit: {summary['exit_reason']}\n"
             f"inflow step [µs]: p50 {s['p50']:.1f}, p99 {s['p99']:.1f}, p99.9 {s['p999']:.1f}, max {s['max']:.1f}; "
             f"budget {s['budget_us']:g} µs, misses {s['misses']}\n"
             f"whole frame max {summary['frame_us']['max']:.1f} µs: fits {fits}\n"

@@ -46,7 +46,7 @@ class TrimResult:
                 "iterations": self.iterations}  # fmt: skip
 
 
-def _set_ic(fdm, altitude_ft: float, speed_kt: float, heading_deg: float, climb_fpm: float, theta: float,
+def set_ic(fdm, altitude_ft: float, speed_kt: float, heading_deg: float, climb_fpm: float, theta: float,
             phi: float) -> None:  # fmt: skip
     psi = np.radians(heading_deg)
     v_fps = speed_kt * KT_MS / FT_M
@@ -62,7 +62,7 @@ def _set_ic(fdm, altitude_ft: float, speed_kt: float, heading_deg: float, climb_
 
 def residual(fdm, coupling, x, ic: dict) -> np.ndarray:
     """The weighted body accelerations of the settled aircraft at x."""
-    _set_ic(fdm, theta=float(x[4]), phi=float(x[5]), **ic)
+    set_ic(fdm, theta=float(x[4]), phi=float(x[5]), **ic)
     fdm.run_ic()
     for prop, v in zip(TRIM_CONTROLS, x[:4], strict=True):
         fdm[prop] = float(v)

@@ -312,7 +312,7 @@ def _fmpy_series(path, n_steps, h):
     rows = []
     for k in range(n_steps + 1):
         t = k * h
-        speed = min(max(t - 1.0, 0.0) / 2.0, 1.0) * 0.3 * 33.93 * 6.7056
+        speed = min(max(t - 1.0, 0.0) / 2.0, 1.0) * 0.3 * 33.93 * 7.315  # as host3.c (its input only)
         beta = 10.0 * math.pi / 180.0 * math.sin(0.5 * t)
         vals = [33.93 * (1 + 0.02 * math.sin(0.3 * t)), 1.2, -speed * math.cos(beta), -speed * math.sin(beta),
                 -6.0 if t > 3 else 0.0, 40000.0 + (5000.0 if 2.5 < t < 3.0 else 0.0), 2000 * math.sin(t),

@@ -274,6 +274,7 @@ void model_reset(ModelData *m)
     m->steps = 0;
     m->clamp_count = 0;
     m->hist_count = 0;
+    m->l_cache_valid = 0;
     memset(m->tau_hub, 0, sizeof(m->tau_hub));
 }
 
@@ -404,6 +405,7 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         n = t.n;
         if (n == 0) continue;
         influence(&t, f.x, L, 0);
+        if (N_WAKE > 0) memcpy(k == 0 ? m->l_cache_c : m->l_cache_s, L, sizeof(double) * n * n);
         for (i = 0; i < n; i++) v[i] = i == t.i01 ? f.v_t : f.v_m;
         for (i = 0; i < n; i++) for (j = 0; j < n; j++) dv[i * n + j] = t.d[i * n + j] * v[j];
         for (i = 0; i < n * n; i++) S[i] = L[i] + (gam * h) * dv[i];
@@ -465,6 +467,7 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         }
         new_lambda = lam;
     }
+    if (N_WAKE > 0) { m->l_cache_x = f.x; m->l_cache_valid = 1; }
     for (i = 0; i < N_ALL; i++) if (!isfinite(next[i])) { snprintf(msg, len, "the step produced non-finite states"); return -1; }
     if (!isfinite(new_lambda)) { snprintf(msg, len, "the step produced a non-finite mean inflow"); return -1; }
     memcpy(m->alpha, next, sizeof(next));
@@ -519,12 +522,18 @@ static double md_weight(const ModelData *m, double x, double y, double eta, doub
 /* v(a) = v(b+, t - T) + v*(c+, t - T) - v*(d, t) at every wake probe, hub frame [m/s] */
 static void wake_outputs(ModelData *m, const double *hub, double scale)
 {
-    double L_c[N_C * N_C], L_s[N_MAX * N_MAX], lam_now[N_ALL], xd[N_ALL], td[N_ALL], lam_d[N_ALL];
+    double L_c_buf[N_C * N_C], L_s_buf[N_MAX * N_MAX], lam_now[N_ALL], xd[N_ALL], td[N_ALL], lam_d[N_ALL];
+    const double *L_c = L_c_buf, *L_s = L_s_buf;
     double chi = m->skew, sin_chi = sin(m->skew), bh, u, fc, fb;
     int p, i, j, j1, k, c, s;
     SetTables t;
-    set_tables(0, &t); influence(&t, m->skew_x, L_c, 0);
-    if (N_S > 0) { set_tables(1, &t); influence(&t, m->skew_x, L_s, 0); }
+    if (m->l_cache_valid && m->l_cache_x == m->skew_x) {  /* the last step's L: the same X, the same matrices */
+        L_c = m->l_cache_c;
+        L_s = m->l_cache_s;
+    } else {
+        set_tables(0, &t); influence(&t, m->skew_x, L_c_buf, 0);
+        if (N_S > 0) { set_tables(1, &t); influence(&t, m->skew_x, L_s_buf, 0); }
+    }
     adjoint_hub(m, L_c, L_s, m->tau_hub, lam_now);
     if (chi > WAKE_CHI_MAX) { chi = WAKE_CHI_MAX; m->clamp_count++; }   /* skew held at the tables' last node */
     u = tan(chi) / WAKE_DTAN;                       /* the skew nodes are equally spaced in tan(chi) */

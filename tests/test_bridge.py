@@ -1,0 +1,175 @@
+"""The JSBSim bridge end to end with a small FMU ((4, 2)): trim holds, outputs, budget, failures, UDP."""
+
+import csv
+import json
+import math
+import socket
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from jsbsim_bridge.aircraft import rotor_geometry
+from jsbsim_bridge.cli import run_sim
+from jsbsim_bridge.coupling import Coupling, fmu_spec
+from jsbsim_bridge.flightgear import unpack_net_fdm
+from jsbsim_bridge.scenario import Initial, Scenario, find_scenario, load_scenario
+from jsbsim_bridge.sim import RunOptions, cached_fmu, fmu_step_s, run
+
+
+@pytest.fixture(scope="module")
+def fmu_cache(tmp_path_factory):
+    cache = tmp_path_factory.mktemp("fmu_cache")
+    cached_fmu(fmu_spec(rotor_geometry(), odd=4, even=2, step_s=fmu_step_s(120)), cache)  # built once for the module
+    return cache
+
+
+def _scenario(speed_kt=0.0, duration_s=30.0, afcs=True, fixed_rpm=True, **kw):
+    return Scenario(name="t", description="", duration_s=duration_s, rate_hz=120, budget_us=kw.pop("budget_us", 1e6),
+                    on_miss=kw.pop("on_miss", "count"), afcs=afcs, fixed_rpm=fixed_rpm,
+                    initial=Initial(500.0, speed_kt), inputs=(), power_off_at_s=None)  # fmt: skip
+
+
+def _opts(tmp_path, fmu_cache, **kw):
+    return RunOptions(out=tmp_path, odd=4, even=2, fmu_cache=fmu_cache, **kw)
+
+
+def _frames(path):
+    with (path / "frames.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]} if rows else {}
+
+
+@pytest.mark.parametrize("speed_kt", [0.0, 60.0, 100.0])
+def test_trimmed_aircraft_stays_trimmed_with_the_fmu_coupled(tmp_path, fmu_cache, speed_kt):
+    """Fixed rpm, AFCS on, no inputs: the body velocities drift < 1 ft/s over 30 s (the issue's bound; measured
+    0.001 ft/s in hover)."""
+    summary = run(_scenario(speed_kt), _opts(tmp_path, fmu_cache))
+    assert summary["exit_reason"] == "completed" and summary["frames"] == 3600
+    d = _frames(tmp_path)
+    for k in ("u_fps", "v_fps", "w_fps"):
+        assert abs(d[k][-1] - d[k][0]) < 1.0, (k, d[k][0], d[k][-1])
+    assert summary["trim"]["iterations"] <= 25
+
+
+def test_outputs_summary_csv_and_plots(tmp_path, fmu_cache):
+    summary = run(_scenario(duration_s=1.0), _opts(tmp_path, fmu_cache))
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    assert saved["frames"] == 120 and saved["exit_reason"] == "completed"
+    assert set(saved["inflow_step_us"]) >= {"p50", "p99", "p999", "max", "misses", "budget_us"}
+    for name in ("trajectory", "controls", "inflow_vs_fgrotor", "wake_at_tail", "timing_histogram"):
+        assert (tmp_path / f"{name}.png").stat().st_size > 1000
+    d = _frames(tmp_path)
+    assert d["t_s"].size == 120 and np.all(np.isfinite(d["lambda_0"]))
+    # the FMU's mean inflow and FGRotor's uniform inflow see the same thrust: momentum theory in both (hover)
+    assert d["mean_inflow"][-1] == pytest.approx(d["fg_nu"][-1], rel=0.05)
+    # the FMU's wake at the tail drives the downwash angle, not FGRotor's (they differ in hover)
+    assert abs(d["bridge_theta_dw_rad"][-1] - d["fg_theta_dw_rad"][-1]) > 0.05
+    assert summary["plots"]
+
+
+def test_identity_coupling_equals_fgrotor_downwash(tmp_path, fmu_cache):
+    run(_scenario(duration_s=1.0), _opts(tmp_path, fmu_cache, mode="identity"))
+    d = _frames(tmp_path)
+    # written before the frame's run: the previous frame's FGRotor value (the one frame of stated delay)
+    assert np.allclose(d["bridge_theta_dw_rad"][1:], d["fg_theta_dw_rad"][:-1], atol=1e-12)
+
+
+def test_fmu_error_mid_run_stops_cleanly_and_saves(tmp_path, fmu_cache, monkeypatch):
+    """A non-finite thrust from t = 0.4 s: the FMU refuses it, the run stops, says which call, keeps its frames."""
+    real_frame, real_inputs = Coupling.frame, Coupling.fmu_inputs
+
+    def frame(self, t, dt):
+        self.poisoned = t >= 0.4 - 1e-9
+        return real_frame(self, t, dt)
+
+    def inputs(self):
+        d = real_inputs(self)
+        if getattr(self, "poisoned", False):
+            d["thrust"] = math.nan
+        return d
+
+    monkeypatch.setattr(Coupling, "frame", frame)
+    monkeypatch.setattr(Coupling, "fmu_inputs", inputs)
+    summary = run(_scenario(duration_s=1.0), _opts(tmp_path, fmu_cache))
+    assert summary["exit_reason"].startswith("error: fmi3"), summary["exit_reason"]
+    assert summary["frames"] == 48  # frames 0 … 47 (t < 0.4 s) completed and recorded
+    assert _frames(tmp_path)["t_s"].size == 48
+    assert json.loads((tmp_path / "summary.json").read_text())["exit_reason"] == summary["exit_reason"]
+
+
+def test_budget_fail_stops_at_the_first_miss(tmp_path, fmu_cache):
+    summary = run(_scenario(duration_s=5.0), _opts(tmp_path, fmu_cache, budget_us=0.001, on_miss="fail"))
+    assert summary["exit_reason"].startswith("budget miss") and summary["frames"] == 1
+    assert summary["inflow_step_us"]["misses"] == 1
+
+
+def test_cli_exit_code_and_budget_override(tmp_path, fmu_cache, monkeypatch, capsys):
+    import jsbsim_bridge.sim as sim
+
+    monkeypatch.setattr(sim, "RunOptions", lambda **kw: RunOptions(**kw, fmu_cache=fmu_cache))
+
+    class Args:
+        scenario, out, budget_us, on_miss, realtime = "hover", tmp_path, 0.001, "fail", False
+        flightgear, pilot_udp, odd, even, coupling, duration = None, None, 4, "2", "fmu", 0.5
+
+    assert run_sim(Args) == 1
+    assert "budget miss" in capsys.readouterr().out
+
+
+def test_realtime_pacing(tmp_path, fmu_cache):
+    t0 = time.perf_counter()
+    summary = run(_scenario(duration_s=0.5), _opts(tmp_path, fmu_cache, realtime=True))
+    assert time.perf_counter() - t0 >= 0.5  # frames paced to the wall clock
+    assert set(summary["realtime"]) == {"late_frames", "max_lateness_us"}
+
+
+def test_flightgear_packets_reach_a_loopback_receiver(tmp_path, fmu_cache):
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rx.bind(("127.0.0.1", 0))
+    rx.settimeout(2.0)
+    port = rx.getsockname()[1]
+    run(_scenario(duration_s=0.25), _opts(tmp_path, fmu_cache, flightgear=f"127.0.0.1:{port}"))
+    packets = []
+    rx.setblocking(False)
+    while True:
+        try:
+            packets.append(unpack_net_fdm(rx.recv(2048)))
+        except BlockingIOError:
+            break
+    rx.close()
+    assert len(packets) == 30
+    assert packets[-1]["alt_m"] == pytest.approx(500 * 0.3048, abs=1.0)
+
+
+def test_pilot_input_over_udp_offsets_the_controls(tmp_path, fmu_cache):
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    probe.bind(("127.0.0.1", 0))
+    port = probe.getsockname()[1]
+    probe.close()
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+
+    stop = threading.Event()
+
+    def send():
+        while not stop.is_set():
+            tx.sendto(b"0.05,0.0,0.0,0.0\n", ("127.0.0.1", port))
+            time.sleep(0.005)
+
+    th = threading.Thread(target=send, daemon=True)
+    th.start()
+    try:
+        summary = run(_scenario(duration_s=0.5), _opts(tmp_path, fmu_cache, pilot_udp_port=port, realtime=True))
+    finally:
+        stop.set()
+        th.join()
+        tx.close()
+    d = _frames(tmp_path)
+    # the collective goes through its trim input: the trimmed value plus the stream's offset
+    assert d["cmd_collective"][-1] == pytest.approx(summary["trim"]["controls"]["collective"] + 0.05, abs=1e-12)
+
+
+def test_every_shipped_scenario_loads_and_hover_exists():
+    assert find_scenario("hover").name == "hover.toml"
+    assert load_scenario(find_scenario("accel_hover_to_100kt")).initial.speed_kt == 0.0
