@@ -58,6 +58,8 @@ class RotorGeometry:
     blades: int
     hinge_offset_ft: float
     blade_mass_moment_slugft: float
+    polar_moment_slugft2: float
+    engine_power_hp: float
 
 
 def stock_dir() -> Path:
@@ -125,7 +127,16 @@ def rotor_geometry(src: Path | None = None) -> RotorGeometry:
         blades=int(_number(rotor, "numblades", "the blade count")),
         hinge_offset_ft=_number(rotor, "hingeoffset", "the hinge offset"),
         blade_mass_moment_slugft=_number(rotor, "massmoment", "the blade mass moment"),
+        polar_moment_slugft2=_number(rotor, "polarmoment", "the rotor's polar moment"),
+        engine_power_hp=_number(_engine_file(src, xml), "power", "the engine power"),
     )  # fmt: skip
+
+
+def _engine_file(src: Path, xml: str) -> str:
+    m = re.search(r'<engine file="([^"]+)">\s*(?:<feed>.*?</feed>\s*)*<thruster file="ah1s_rotor">', xml, re.S)
+    if not m:
+        raise AircraftError(f"the installed {STOCK} has no engine driving ah1s_rotor")
+    return (src / "Engines" / f"{m.group(1)}.xml").read_text()
 
 
 def _location(xml: str, name: str) -> tuple[float, float, float]:

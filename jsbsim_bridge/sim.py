@@ -19,13 +19,13 @@ from pathlib import Path
 
 import jsbsim
 
-from inflow_core.errors import InflowConfigError
-
 from .aircraft import DERIVED, derive, rotor_geometry
 from .budget import BudgetMiss, BudgetMonitor
 from .coupling import PROBES, BridgeError, Coupling, FmuRotor, fmu_spec
+from .rotor_speed import RotorSpeed
 from .scenario import Scenario
-from .trim import TRIM_CONTROLS, set_ic, trim
+from .trim import trim
+from .units import RPM_RAD_S
 
 #: the pilot's controls: the scenario's names → JSBSim's command properties (normalised stick)
 #: The collective goes through the (linear, unclipped) collective trim input: the pilot's fcs/collective-cmd-norm
@@ -48,7 +48,7 @@ STATE_COLUMNS = {
     "thrust_lbs": "propulsion/engine/thrust-lbs", "fg_nu": "propulsion/engine/induced-inflow-ratio",
     "fg_vi_fps": "propulsion/engine/vi-fps", "fg_theta_dw_rad": "propulsion/engine/theta-downwash-rad",
     "bridge_theta_dw_rad": "bridge/theta-downwash-rad", "bridge_vi_fps": "bridge/vi-fps",
-    "moment_m_aero_lbsft": "moments/m-aero-lbsft",
+    "moment_m_aero_lbsft": "moments/m-aero-lbsft", "torque_lbsft": "propulsion/engine/torque-lbsft",
 }  # fmt: skip
 
 
@@ -98,34 +98,28 @@ def _checked_set(fdm, prop: str, value: float) -> None:
         raise BridgeError(f"writing {prop} = {value!r} did not take (read back {fdm[prop]!r})")
 
 
-#: governed rotor: seconds of spin-up with the aircraft held (forces/hold-down) at the trimmed controls
-SPIN_UP_S = 12.0
-
-
 def _engine_on(fdm) -> None:
     _checked_set(fdm, "propulsion/engine/set-running", 1.0)
     _checked_set(fdm, "fcs/throttle-cmd-norm", 1.0)
 
 
+def required_power_ftlbf_s(fdm) -> float:
+    """What both rotors take from the transmission: Q_main Ω + Q_tail Ω_tail (FGRotor's torques) [ft·lbf/s]."""
+    rpm = RPM_RAD_S
+    return (fdm["propulsion/engine/torque-lbsft"] * fdm["propulsion/engine/rotor-rpm"] * rpm
+            + fdm["propulsion/engine[1]/torque-lbsft"] * fdm["propulsion/engine[1]/rotor-rpm"] * rpm)  # fmt: skip
+
+
 def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
     """Aircraft, FMU, trim: the aircraft trimmed at the scenario's initial condition, the FMU at its steady state.
 
-    The trim needs a rotor speed that does not move while the integration is suspended, and JSBSim's ``run_ic``
-    puts a governed rotor back to 1 rpm.  So the trim is always made on the fixed-rpm variant.  For a governed
-    scenario the governed aircraft is then set to the trimmed attitude and controls and held (``forces/hold-down``)
-    while its governor spins the rotor up; the fixed-rpm variant is trimmed again at the speed the governor settled
-    on (it droops ~5 rpm below nominal), and its controls are applied before the hold is released.
+    The derived aircraft always dictates the rotor speed (``ExternalRPM``): fixed at nominal with ``fixed_rpm``,
+    otherwise from the bridge's rotor-speed model and governor (``rotor_speed.RotorSpeed``), started at the trimmed
+    power.  The trim itself is at the nominal speed.
     """
     geom = rotor_geometry()
     ic = scenario.initial
-    if not scenario.fixed_rpm and (ic.speed_kt != 0.0 or ic.climb_fpm != 0.0):
-        raise InflowConfigError(
-            f"scenario {scenario.name!r}: a governed rotor (fixed_rpm = false) starts only from hover (speed_kt = 0, "
-            f"climb_fpm = 0), got {ic.speed_kt:g} kt, {ic.climb_fpm:g} fpm: JSBSim's run_ic resets a governed rotor "
-            "to 1 rpm and the spin-up under forces/hold-down holds the velocity at zero; use fixed_rpm = true"
-        )
-    fixed_root = derive(workdir / "fixed", fixed_rpm=True)
-    fdm = make_fdm(fixed_root, scenario.rate_hz)
+    fdm = make_fdm(derive(workdir, fixed_rpm=True), scenario.rate_hz)
     _checked_set(fdm, "ic/h-sl-ft", ic.altitude_ft)
     fdm.run_ic()
     _checked_set(fdm, "propulsion/engine/x-rpm-dict", geom.nominal_rpm * geom.gear_ratio)
@@ -137,30 +131,10 @@ def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
     coupling = Coupling(fdm, fmu, geom, mode=opts.mode)
     coupling.begin_trim()
     result = trim(fdm, coupling, ic.altitude_ft, ic.speed_kt, ic.heading_deg, ic.climb_fpm)
+    rotor = None
     if not scenario.fixed_rpm:
-        gov = make_fdm(derive(workdir / "governed", fixed_rpm=False), scenario.rate_hz)
-        set_ic(gov, theta=result.theta_rad, phi=result.phi_rad, **_ic_dict(ic))
-        gov.run_ic()
-        _engine_on(gov)
-        _checked_set(gov, "fcs/rpm-governor-active-norm", 1.0)
-        _checked_set(gov, "forces/hold-down", 1.0)
-        for prop, v in zip(TRIM_CONTROLS, result.controls, strict=True):
-            _checked_set(gov, prop, v)
-        gcoupling = Coupling(gov, fmu, geom, mode=opts.mode)
-        for _ in range(int(SPIN_UP_S * scenario.rate_hz)):
-            gcoupling.trim_frame()
-            gov.run()
-        rpm = gov["propulsion/engine/rotor-rpm"]
-        _checked_set(fdm, "propulsion/engine/x-rpm-dict", rpm * geom.gear_ratio)
-        result = trim(fdm, coupling, ic.altitude_ft, ic.speed_kt, ic.heading_deg, ic.climb_fpm,
-                      x0=[*result.controls, result.theta_rad, result.phi_rad])  # fmt: skip
-        for prop, v in zip(TRIM_CONTROLS, result.controls, strict=True):
-            _checked_set(gov, prop, v)
-        for _ in range(scenario.rate_hz):  # 1 s more at the final controls
-            gcoupling.trim_frame()
-            gov.run()
-        _checked_set(gov, "forces/hold-down", 0.0)
-        fdm, coupling = gov, gcoupling
+        rotor = RotorSpeed(geom.polar_moment_slugft2, geom.nominal_rpm * RPM_RAD_S, geom.engine_power_hp)
+        rotor.trim(required_power_ftlbf_s(fdm))
     if scenario.afcs:  # attitude hold about the trimmed attitude (the ah1s AFCS)
         # theta and phi through trim_control's manual inputs: it writes ap/afcs/{theta,phi}-trim-rad every frame
         _checked_set(fdm, "ap/afcs/manual/theta-trim-rad", result.theta_rad)
@@ -172,12 +146,7 @@ def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
         for ch in ("roll", "pitch", "yaw"):
             _checked_set(fdm, f"ap/afcs/{ch}-channel-active-norm", 1.0)
     coupling.start()
-    return fdm, coupling, result
-
-
-def _ic_dict(ic) -> dict:
-    return {"altitude_ft": ic.altitude_ft, "speed_kt": ic.speed_kt, "heading_deg": ic.heading_deg,
-            "climb_fpm": ic.climb_fpm}  # fmt: skip
+    return fdm, coupling, result, rotor
 
 
 def run(scenario: Scenario, opts: RunOptions) -> dict:
@@ -199,7 +168,8 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
     with tempfile.TemporaryDirectory(prefix="rotor_inflow_ac_") as work, frames_path.open("w", newline="") as fh:
         coupling = None
         try:
-            fdm, coupling, trim_result = prepare(scenario, opts, Path(work))
+            fdm, coupling, trim_result, rotor = prepare(scenario, opts, Path(work))
+            geom = coupling.geom
             summary["trim"] = trim_result.as_dict()
             summary["fmu"] = coupling.fmu.path if coupling.fmu is not None else None
             trimmed = {c: fdm[p] for c, p in PILOT_COMMANDS.items()}
@@ -210,6 +180,7 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
             writer.writerow(header)
             nodes = {k: fdm.get_property_manager().get_node(p, False) for k, p in STATE_COLUMNS.items()}
             cmd_nodes = {c: fdm.get_property_manager().get_node(p, False) for c, p in PILOT_COMMANDS.items()}
+            nodes_rpm = fdm.get_property_manager().get_node("propulsion/engine/x-rpm-dict", False)
             n_frames = int(round(duration / dt))
             last_flush = 0.0
             wall0 = time.perf_counter()
@@ -230,14 +201,21 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
                 for c, node in cmd_nodes.items():
                     node.set_double_value(trimmed[c] + offsets[c])
                 if scenario.power_off_at_s is not None and t >= scenario.power_off_at_s and not power_cut:
+                    if rotor is not None:
+                        rotor.power_on = False
                     _checked_set(fdm, "fcs/throttle-cmd-norm", 0.0)
-                    _checked_set(fdm, "fcs/rpm-governor-active-norm", 0.0)
                     power_cut = True
                 i0 = budget.now()
                 out = coupling.frame(t, dt)
                 i1 = budget.now()
                 if not fdm.run():
                     raise BridgeError(f"fdm.run() returned false at t = {t:.4f} s")
+                if rotor is not None:  # the rotor speed for the next frame (rotor_speed.py)
+                    try:
+                        omega = rotor.step(dt, required_power_ftlbf_s(fdm))
+                    except ValueError as exc:
+                        raise BridgeError(f"rotor speed at t = {t:.4f} s: {exc}") from None
+                    nodes_rpm.set_double_value(omega / RPM_RAD_S * geom.gear_ratio)
                 f1 = budget.now()
                 row = [t + dt, *(n.get_double_value() for n in nodes.values()),
                        *(n.get_double_value() for n in cmd_nodes.values())]  # fmt: skip

@@ -173,3 +173,39 @@ def test_pilot_input_over_udp_offsets_the_controls(tmp_path, fmu_cache):
 def test_every_shipped_scenario_loads_and_hover_exists():
     assert find_scenario("hover").name == "hover.toml"
     assert load_scenario(find_scenario("accel_hover_to_100kt")).initial.speed_kt == 0.0
+
+
+def test_governed_rotor_holds_its_speed_in_level_flight(tmp_path, fmu_cache):
+    """The bridge's governor (rotor_speed.py) from the trimmed power: < 0.5 rpm and < 1 ft/s over 30 s at 60 kt
+    (the stock governor loses ~5 rpm after a trim)."""
+    summary = run(_scenario(60.0, fixed_rpm=False), _opts(tmp_path, fmu_cache))
+    assert summary["exit_reason"] == "completed"
+    d = _frames(tmp_path)
+    assert np.max(np.abs(d["rotor_rpm"] - 324.0)) < 0.5
+    for k in ("u_fps", "v_fps", "w_fps"):
+        assert abs(d[k][-1] - d[k][0]) < 1.0, k
+
+
+def test_power_off_entry_to_autorotation(tmp_path, fmu_cache):
+    """autorotation_entry.toml: 80 kt, power off at 3 s.  Everything stays finite; the rotor speed sags and
+    recovers as the descent builds (measured: 293 rpm at 5 s, 309 rpm at 15 s, 2600 fpm)."""
+    summary = run(load_scenario(find_scenario("autorotation_entry")), _opts(tmp_path, fmu_cache))
+    assert summary["exit_reason"] == "completed"
+    d = _frames(tmp_path)
+    assert all(np.all(np.isfinite(v)) for v in d.values())
+    t, rpm = d["t_s"], d["rotor_rpm"]
+    assert rpm[t < 3.0].min() > 323.0  # governed until the cut
+    assert 0.8 * 324.0 < rpm[t > 3.0].min() < 0.97 * 324.0  # sags, but the air keeps it turning
+    assert rpm[-1] > rpm[t > 3.0].min() + 5.0  # and recovers in the windmill state
+    assert d["vdown_fps"][-1] * 60.0 > 1500.0  # an autorotative descent
+
+
+def test_descent_through_the_vortex_ring_region_stays_finite(tmp_path, fmu_cache):
+    """vortex_ring_descent.toml: the descent grows from 300 to ~3300 fpm, through 0.3–1.5 v_h (v_h ≈ 2150 fpm for
+    8500 lb at 3000 ft), where momentum theory has no solution: no NaN, no infinity, the run completes."""
+    summary = run(load_scenario(find_scenario("vortex_ring_descent")), _opts(tmp_path, fmu_cache))
+    assert summary["exit_reason"] == "completed"
+    d = _frames(tmp_path)
+    assert all(np.all(np.isfinite(v)) for v in d.values())
+    descent_fpm = d["vdown_fps"] * 60.0
+    assert descent_fpm.min() < 650.0 and descent_fpm.max() > 2500.0  # crossed the region

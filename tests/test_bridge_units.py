@@ -116,3 +116,57 @@ def test_frame_rates_the_frames_fit():
 def test_budget_monitor_refuses_bad_settings(kwargs, message):
     with pytest.raises(ValueError, match=message):
         BudgetMonitor(**kwargs)
+
+
+# ---- the bridge's rotor-speed model (rotor_speed.py) ----
+from jsbsim_bridge.rotor_speed import HP_FTLBF_S, RotorSpeed  # noqa: E402
+
+OMEGA_REF = 324.0 * 2 * math.pi / 60.0
+
+
+def _rotor():
+    return RotorSpeed(2900.0, OMEGA_REF, 1500.0)
+
+
+def test_trimmed_rotor_speed_stays_put():
+    r = _rotor()
+    r.trim(768.0 * HP_FTLBF_S)
+    for _ in range(1200):
+        r.step(1 / 120, 768.0 * HP_FTLBF_S)
+    assert r.omega_rad_s == pytest.approx(OMEGA_REF, rel=1e-12)
+
+
+def test_power_cut_decays_at_the_rate_of_the_energy_balance():
+    """I Ω dΩ/dt = −P with P constant: Ω² = Ω0² − 2 P t / I exactly.  Explicit Euler per frame errs by O(dt): the
+    drop after 0.1 s is within 0.2 % of the exact one (measured 0.05 %)."""
+    r = _rotor()
+    r.trim(768.0 * HP_FTLBF_S)
+    r.power_on = False
+    for _ in range(12):
+        r.step(1 / 120, 768.0 * HP_FTLBF_S)
+    expected = math.sqrt(OMEGA_REF**2 - 2 * 768.0 * HP_FTLBF_S * 0.1 / 2900.0) - OMEGA_REF
+    assert r.omega_rad_s - OMEGA_REF == pytest.approx(expected, rel=2e-3)
+
+
+def test_governor_recovers_a_load_step_without_steady_error():
+    r = _rotor()
+    r.trim(500.0 * HP_FTLBF_S)
+    low = OMEGA_REF
+    for _ in range(120 * 30):  # a 300 hp load step held for 30 s: the integrator takes it
+        low = min(low, r.step(1 / 120, 800.0 * HP_FTLBF_S))
+    assert low < OMEGA_REF * 0.995  # it drooped first
+    assert r.omega_rad_s == pytest.approx(OMEGA_REF, rel=1e-4)
+    assert r.power_ftlbf_s == pytest.approx(800.0 * HP_FTLBF_S, rel=1e-3)
+
+
+def test_governor_power_is_limited():
+    r = _rotor()
+    r.trim(1400.0 * HP_FTLBF_S)
+    for _ in range(600):
+        r.step(1 / 120, 2000.0 * HP_FTLBF_S)  # more than the engine has: the rotor slows, power at its limit
+    assert r.power_ftlbf_s == 1500.0 * HP_FTLBF_S and r.omega_rad_s < OMEGA_REF
+
+
+def test_rotor_speed_refuses_bad_parameters():
+    with pytest.raises(ValueError, match="polar_moment_slugft2"):
+        RotorSpeed(0.0, OMEGA_REF, 1500.0)

@@ -124,9 +124,8 @@ def test_the_shipped_scenarios_say_what_the_brief_asks():
     assert all(b <= a for a, b in zip(coll, coll[1:], strict=False)) and coll[-1] < 0.0  # lowered, slowly
 
     auto = sc["autorotation_entry"]
-    # from hover: a governed rotor cannot start in forward flight (jsbsim_bridge.sim.prepare refuses it)
     assert (auto.initial.speed_kt, auto.initial.altitude_ft, auto.power_off_at_s, auto.duration_s) == (
-        0.0, 3000.0, 3.0, 20.0)  # fmt: skip
+        80.0, 3000.0, 3.0, 20.0)  # fmt: skip
     assert not auto.fixed_rpm
     assert [auto.controls_at(t)["collective"] for t in (3.0, 4.0, 5.0, 20.0)] == pytest.approx([0.0, -0.15, -0.3, -0.3])
 
