@@ -107,3 +107,43 @@ def test_injected_downwash_changes_the_flight(roots):
 
     changed = _fly(_fdm(DERIVED, roots[False]), 5.0, offset)
     assert abs(changed[0] - stock[0]) > 2.0 and abs(changed[1] - stock[1]) > 0.02
+
+
+def _installed_table(function_name):
+    """(x, y) of a 1-D <tableData> of the installed ah1s (read at test time: JSBSim's files are not committed)."""
+    import re
+
+    from jsbsim_bridge.aircraft import stock_dir
+
+    xml = (stock_dir() / f"{STOCK}.xml").read_text()
+    block = re.search(rf'<function name="{re.escape(function_name)}">.*?<tableData>(.*?)</tableData>', xml, re.S)
+    rows = [list(map(float, line.split())) for line in block.group(1).strip().splitlines()]
+    return [r[0] for r in rows], [r[1] for r in rows]
+
+
+@pytest.mark.parametrize(("theta_dw", "vi_fps"), [(0.05, 30.0), (0.4, 30.0), (0.05, 60.0), (-0.3, 45.0)])
+def test_injected_wake_changes_the_tail_moment_as_the_tables_predict(roots, theta_dw, vi_fps):
+    """The bridge's downwash angle and speed at the tail give the horizontal tail's downwash pitching moment of the
+    aircraft's own tables: M = −q̄_dw S_h l_h CL_ht_dw(α), q̄_dw = ½ρ(v_i + V_t)², α = −π/2 − θ_dw + i_ht
+    (aero/moment/Ma_ht_dw; CLa_ht_dw read from the installed file and interpolated here).  To rounding."""
+    import numpy as np
+
+    fdm = _fdm(DERIVED, roots[True], speed_fps=20.0)
+    g = rotor_geometry()
+    fdm["propulsion/engine/x-rpm-dict"] = g.nominal_rpm * g.gear_ratio
+    fdm["bridge/theta-downwash-rad"] = theta_dw
+    fdm["bridge/vi-fps"] = vi_fps
+    fdm.suspend_integration()
+    for _ in range(240):  # the downwash-delay lag (c1 = 10 /s) settles; the state stays put
+        fdm.run()
+    fdm.resume_integration()
+    theta = fdm["aero/theta-downwash-delayed-rad"]
+    assert theta == pytest.approx(theta_dw, abs=1e-9)
+    raw = -1.570796 - theta + fdm["fcs/var-incidence-ht-rad"]
+    alpha = 2.0 * np.arctan(np.tan(0.5 * raw))
+    xs, ys = _installed_table("aero/coefficient/CLa_ht_dw")
+    cl = np.interp(alpha, xs, ys) * fdm["aero/downwash-window-ht-value"] * np.cos(fdm["aero/beta-rad"]) ** 2
+    qbar = 0.5 * fdm["atmosphere/rho-slugs_ft3"] * (vi_fps + fdm["velocities/vt-fps"]) ** 2
+    predicted = -qbar * fdm["metrics/Sh-sqft"] * fdm["metrics/lh-ft"] * cl
+    assert fdm["aero/downwash-qbar-psf"] == pytest.approx(qbar, rel=1e-12)
+    assert fdm["aero/moment/Ma_ht_dw"] == pytest.approx(predicted, rel=1e-9, abs=1e-9)
