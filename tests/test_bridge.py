@@ -41,10 +41,10 @@ def _frames(path):
     return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]} if rows else {}
 
 
-@pytest.mark.parametrize("speed_kt", [0.0, 60.0, 100.0])
+@pytest.mark.parametrize("speed_kt", [0.0, 60.0, 100.0, 120.0])
 def test_trimmed_aircraft_stays_trimmed_with_the_fmu_coupled(tmp_path, fmu_cache, speed_kt):
-    """Fixed rpm, AFCS on, no inputs: the body velocities drift < 1 ft/s over 30 s (the issue's bound; measured
-    0.001 ft/s in hover)."""
+    """Fixed rpm, AFCS on, no inputs, hover to 120 kt: the body velocities drift < 1 ft/s over 30 s (the issue's
+    bound; measured 0.001 ft/s in hover)."""
     summary = run(_scenario(speed_kt), _opts(tmp_path, fmu_cache))
     assert summary["exit_reason"] == "completed" and summary["frames"] == 3600
     d = _frames(tmp_path)
