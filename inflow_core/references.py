@@ -20,4 +20,6 @@ REFERENCES: dict[str, str] = {
     "PP81": "Pitt DM, Peters DA. Theoretical prediction of dynamic-inflow derivatives. Vertica 5(1), 1981.",
     "E88": "Elliott JW, Althoff SL, Sailey RH. Inflow measurements made with a laser velocimeter on a helicopter "
     "model in forward flight. NASA TM-100541/100542, 1988.",
+    "SH79": "Shaughnessy JD, Deaux TN, Yenni KR. Development and validation of a piloted simulation of a helicopter "
+    "and external sling load. NASA TP-1285, 1979 (the rotor model of JSBSim's FGRotor).",
 }
