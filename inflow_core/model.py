@@ -256,14 +256,22 @@ class FiniteStateModel:
             raise InflowConfigError("blade forces, azimuths and scale must be finite, scale > 0")
         if np.any((r_bar < 0) | (r_bar > 1)):
             raise InflowConfigError("element radii must lie in [0, 1] (over R)")
+        pc, ps = self.blade_projection(r_bar, psi, scale)
+        return pc @ forces.ravel(), ps @ forces.ravel()
+
+    def blade_projection(self, r_bar, psi_blades, scale: float) -> tuple[np.ndarray, np.ndarray]:
+        """The linear maps of ``tau_from_blade_forces``: τ_c = P_c F.ravel(), τ_s = P_s F.ravel() for forces F of
+        shape (blades, elements) (THEORY 2.3), to precompute for fixed element positions."""
+        r_bar = np.asarray(r_bar, dtype=float)
+        psi = np.asarray(psi_blades, dtype=float)
         out = []
         for sset, trig in ((self.cos, np.cos), (self.sin, np.sin)):
-            tau = np.zeros(sset.size)
+            proj = np.zeros((sset.size, psi.size * r_bar.size))
             for k, (m, n) in enumerate(sset.states[: sset.n_odd]):
                 phi = radial_shape_phi(m, n, r_bar)
                 weight = 1.0 / (2.0 * math.pi) if m == 0 else 1.0 / math.pi
-                tau[k] = 0.5 * weight * np.sum(forces * phi[None, :] * trig(m * psi)[:, None]) / scale
-            out.append(tau)
+                proj[k] = (0.5 * weight / scale) * (trig(m * psi)[:, None] * phi[None, :]).ravel()
+            out.append(proj)
         return out[0], out[1]
 
     # ---------------------------------------------------------------------------------------------------------

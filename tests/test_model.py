@@ -32,8 +32,11 @@ def test_blade_forces_project_onto_the_rotor_coefficients():
         c_s = (forces * r[None, :] * np.sin(psi)[:, None]).sum() / (math.pi * rho_omega2_r4)
         i01, i12 = MODEL.cos.states.index((0, 1)), MODEL.cos.states.index((1, 2))
         assert tau_c[i01] == pytest.approx(math.sqrt(3) / 4 * c_t, rel=1e-12)
-        assert tau_c[i12] == pytest.approx(0.5 * math.sqrt(7.5) * c_c, rel=1e-12, abs=1e-15)
-        assert tau_s[MODEL.sin.states.index((1, 2))] == pytest.approx(0.5 * math.sqrt(7.5) * c_s, rel=1e-12, abs=1e-15)
+        # abs: where the moment is zero, the rounding of a 4000-term sum of O(1) terms, √4000 ε ≈ 1.4e-14
+        # (the projection is a matrix–vector product: measured 1.8e-15)
+        assert tau_c[i12] == pytest.approx(0.5 * math.sqrt(7.5) * c_c, rel=1e-12, abs=1.4e-14)
+        assert tau_s[MODEL.sin.states.index((1, 2))] == pytest.approx(0.5 * math.sqrt(7.5) * c_s, rel=1e-12,
+                                                                       abs=1.4e-14)  # fmt: skip
         assert np.all(tau_c[MODEL.cos.n_odd :] == 0) and np.all(tau_s[MODEL.sin.n_odd :] == 0)  # τ_even = 0
     with pytest.raises(InflowDimensionError, match=r"expected \(blades, elements\) = \(4, 1000\)"):
         MODEL.tau_from_blade_forces(np.ones((3, 1000)), r, psi, 1.0)
