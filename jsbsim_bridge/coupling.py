@@ -123,12 +123,13 @@ class FmuRotor:
             raise BridgeError(f"fmi3DoStep(t = {t:.6f} s, dt = {dt:g} s) failed: {exc}") from exc
         return self.outputs()
 
-    def outputs(self) -> dict[str, float | np.ndarray]:
+    def outputs(self) -> dict[str, float | tuple[float, float, float]]:
+        """The scalar outputs by name and each probe's (u, v, w) [m/s, hub axes]."""
         y = self._call("fmi3GetFloat64", self.fmu.getFloat64, self._out)
-        out: dict[str, float | np.ndarray] = dict(zip(FMU_OUTPUTS, y[: len(FMU_OUTPUTS)], strict=True))
+        out: dict = dict(zip(FMU_OUTPUTS, y[: len(FMU_OUTPUTS)], strict=True))
         k = len(FMU_OUTPUTS)
         for i, p in enumerate(PROBES):
-            out[p] = np.array(y[k + 3 * i : k + 3 * i + 3])
+            out[p] = tuple(y[k + 3 * i : k + 3 * i + 3])
         return out
 
     def close(self) -> None:

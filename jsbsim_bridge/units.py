@@ -54,23 +54,40 @@ def hub_frame(hub_in, cg_in, orient_pitch_deg: float) -> HubFrame:
     return HubFrame(structural_to_body_m(hub_in, cg_in), math.radians(90.0 - orient_pitch_deg))
 
 
-def air_velocity_at_point_body(v_aero_body_fps, omega_body_rad_s, r_body_m) -> np.ndarray:
+# The per-frame functions below work on 3-sequences with plain float arithmetic and return tuples: for 3-vectors
+# numpy's per-call overhead (~1–3 µs) would dominate the frame (measured: 60 µs of numpy per frame before).
+
+def _rot(frame: HubFrame) -> tuple[float, float]:
+    return math.cos(frame.shaft_tilt_rad), math.sin(frame.shaft_tilt_rad)
+
+
+def _to_hub(frame: HubFrame, v) -> tuple[float, float, float]:
+    c, s = _rot(frame)  # body_to_hub = [[c, 0, s], [0, 1, 0], [−s, 0, c]]
+    return (c * v[0] + s * v[2], v[1], -s * v[0] + c * v[2])
+
+
+def _cross(a, b) -> tuple[float, float, float]:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def air_velocity_at_point_body(v_aero_body_fps, omega_body_rad_s, r_body_m) -> tuple[float, float, float]:
     """The air's velocity relative to a point of the aircraft, body axes [m/s].
 
     ``v_aero_body_fps``: the aircraft's velocity relative to the air at the CG (JSBSim velocities/{u,v,w}-aero-fps);
     the point moves at v + ω × r, so the air relative to it is −(v + ω × r).
     """
-    v = np.asarray(v_aero_body_fps, float) * FT_M
-    return -(v + np.cross(np.asarray(omega_body_rad_s, float), np.asarray(r_body_m, float)))
+    w = _cross(omega_body_rad_s, r_body_m)
+    return tuple(-(float(v_aero_body_fps[i]) * FT_M + w[i]) for i in range(3))
 
 
-def freestream_hub(frame: HubFrame, v_aero_body_fps, omega_body_rad_s) -> np.ndarray:
+def freestream_hub(frame: HubFrame, v_aero_body_fps, omega_body_rad_s) -> tuple[float, float, float]:
     """The FMU's ``freestream_x/y/z`` [m/s]: the air relative to the hub, hub axes."""
-    return frame.body_to_hub @ air_velocity_at_point_body(v_aero_body_fps, omega_body_rad_s, frame.hub_from_cg_body_m)
+    return _to_hub(frame, air_velocity_at_point_body(v_aero_body_fps, omega_body_rad_s, frame.hub_from_cg_body_m))
 
 
-def hub_to_body(frame: HubFrame, v_hub) -> np.ndarray:
-    return frame.body_to_hub.T @ np.asarray(v_hub, float)
+def hub_to_body(frame: HubFrame, v_hub) -> tuple[float, float, float]:
+    c, s = _rot(frame)  # the transpose of body_to_hub
+    return (c * v_hub[0] - s * v_hub[2], float(v_hub[1]), s * v_hub[0] + c * v_hub[2])
 
 
 def body_to_hub_point(frame: HubFrame, r_body_m) -> np.ndarray:
@@ -78,7 +95,7 @@ def body_to_hub_point(frame: HubFrame, r_body_m) -> np.ndarray:
     return frame.body_to_hub @ (np.asarray(r_body_m, float) - frame.hub_from_cg_body_m)
 
 
-def downwash_angles(air_rel_body_ms: np.ndarray, induced_body_ms: np.ndarray) -> tuple[float, float, float]:
+def downwash_angles(air_rel_body_ms, induced_body_ms) -> tuple[float, float, float]:
     """The ah1s's downwash inputs from the local flow at a surface: θ_dw, φ_dw [rad] and the speed [m/s].
 
     FGRotor (CalcStatePart1): θ_dw = atan2(−u, v_i − w), φ_dw = atan2(v, v_i − w), with (u, v, w) the aircraft's
@@ -87,5 +104,5 @@ def downwash_angles(air_rel_body_ms: np.ndarray, induced_body_ms: np.ndarray) ->
     velocity is the FMU's at the surface, all three components, so the same formula reads the local vector
     a = air_rel + induced: θ_dw = atan2(a_x, a_z), φ_dw = atan2(−a_y, a_z).
     """
-    a = np.asarray(air_rel_body_ms, float) + np.asarray(induced_body_ms, float)
-    return math.atan2(a[0], a[2]), math.atan2(-a[1], a[2]), float(np.linalg.norm(a))
+    a = [float(air_rel_body_ms[i]) + float(induced_body_ms[i]) for i in range(3)]
+    return math.atan2(a[0], a[2]), math.atan2(-a[1], a[2]), math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
