@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 
@@ -42,4 +43,6 @@ def run_sim(args) -> int:
                       mode=args.coupling, duration_s=args.duration)  # fmt: skip
     summary = run(scenario, opts)
     print(summary_text(summary, out))
-    return 0 if summary["exit_reason"] == "completed" else 1
+    if "save_error" in summary:
+        print(summary["save_error"], file=sys.stderr)
+    return 0 if summary["exit_reason"] == "completed" and "save_error" not in summary else 1

@@ -208,8 +208,12 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
                 i0 = budget.now()
                 out = coupling.frame(t, dt)
                 i1 = budget.now()
-                if not fdm.run():
-                    raise BridgeError(f"fdm.run() returned false at t = {t:.4f} s")
+                try:
+                    alive = fdm.run()
+                except Exception as exc:  # JSBSim raises its own exception types from C++
+                    raise BridgeError(f"JSBSim failed in fdm.run() at t = {t:.4f} s: {exc}") from None
+                if not alive:
+                    raise BridgeError(f"JSBSim terminated: fdm.run() returned false at t = {t:.4f} s")
                 if rotor is not None:  # the rotor speed for the next frame (rotor_speed.py)
                     try:
                         omega = rotor.step(dt, required_power_ftlbf_s(fdm))
@@ -240,10 +244,18 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
             exit_reason = f"budget miss: {exc}"
         except BridgeError as exc:
             exit_reason = f"error: {exc}"
+        except OSError as exc:  # the output disk full or gone: what was flushed is kept
+            exit_reason = f"error: writing {frames_path} failed: {exc}"
+        except KeyboardInterrupt:
+            exit_reason = "interrupted"
         finally:
             gc.enable()
             gc.unfreeze()
-            fh.flush()
+            try:
+                fh.flush()
+            except OSError as exc:
+                if exit_reason == "completed":
+                    exit_reason = f"error: writing {frames_path} failed: {exc}"
             if coupling is not None and coupling.fmu is not None:
                 coupling.fmu.close()
             if sender is not None:
@@ -254,11 +266,14 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
     summary["exit_reason"] = exit_reason
     if opts.realtime:
         summary["realtime"] = {"late_frames": len(lateness), "max_lateness_us": max(lateness, default=0.0)}
-    (opts.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    from .plots import write_plots
+    try:
+        (opts.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        from .plots import write_plots
 
-    summary["plots"] = [str(p) for p in write_plots(frames_path, budget, opts.out)]
-    (opts.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        summary["plots"] = [str(p) for p in write_plots(frames_path, budget, opts.out)]
+        (opts.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    except OSError as exc:  # nowhere to save: the summary still reaches the caller (and the CLI prints it)
+        summary["save_error"] = f"saving the summary or the plots in {opts.out} failed: {exc}"
     return summary
 
 

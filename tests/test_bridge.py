@@ -209,3 +209,64 @@ def test_descent_through_the_vortex_ring_region_stays_finite(tmp_path, fmu_cache
     assert all(np.all(np.isfinite(v)) for v in d.values())
     descent_fpm = d["vdown_fps"] * 60.0
     assert descent_fpm.min() < 650.0 and descent_fpm.max() > 2500.0  # crossed the region
+
+
+class _DyingFdm:
+    """JSBSim as seen by the run loop, terminating (run() returns False) at a given frame."""
+
+    def __init__(self, fdm, frames):
+        self._fdm, self._left = fdm, frames
+
+    def run(self):
+        self._left -= 1
+        return self._left >= 0 and self._fdm.run()
+
+    def __getattr__(self, name):
+        return getattr(self._fdm, name)
+
+    def __getitem__(self, key):
+        return self._fdm[key]
+
+    def __setitem__(self, key, value):
+        self._fdm[key] = value
+
+
+def test_jsbsim_terminating_mid_run_stops_cleanly(tmp_path, fmu_cache, monkeypatch):
+    import jsbsim_bridge.sim as sim
+
+    real = sim.prepare
+
+    def prepare(*a, **k):
+        fdm, coupling, result, rotor = real(*a, **k)
+        return _DyingFdm(fdm, 30), coupling, result, rotor
+
+    monkeypatch.setattr(sim, "prepare", prepare)
+    summary = run(_scenario(duration_s=1.0), _opts(tmp_path, fmu_cache))
+    assert summary["exit_reason"].startswith("error: JSBSim terminated") and summary["frames"] == 30
+    assert _frames(tmp_path)["t_s"].size == 30
+
+
+def test_output_disk_full_stops_cleanly(tmp_path, fmu_cache, monkeypatch):
+    """A write failing with ENOSPC at frame 40: the run stops, keeps what reached the disk, names the fault."""
+    import csv as csv_module
+    import errno
+
+    import jsbsim_bridge.sim as sim
+
+    real_writer = csv_module.writer
+
+    class FullDisk:
+        def __init__(self, fh):
+            self.inner, self.rows = real_writer(fh), 0
+
+        def writerow(self, row):
+            if self.rows > 40:
+                raise OSError(errno.ENOSPC, "No space left on device")
+            self.rows += 1
+            self.inner.writerow(row)
+
+    monkeypatch.setattr(sim.csv, "writer", FullDisk)
+    summary = run(_scenario(duration_s=1.0), _opts(tmp_path, fmu_cache))
+    assert "No space left on device" in summary["exit_reason"] and summary["exit_reason"].startswith("error: writing")
+    assert summary["frames"] == 40  # frames 0 … 39 recorded (the header is row 0) before the failing write
+    assert _frames(tmp_path)["t_s"].size == 40

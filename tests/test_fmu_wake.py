@@ -121,3 +121,50 @@ def test_delays_beyond_the_history_are_held_and_counted(wake_fmu):
 def test_bad_wake_history_specs_are_refused(kwargs, message):
     with pytest.raises(InflowConfigError, match=message):
         FmuSpec(odd=4, even=2, step_s=0.002, probes=WAKE_PROBES, **kwargs)
+
+
+def test_parallel_instances_in_threads_equal_serial_stepping(wake_fmu):
+    """Four instances of one unpacked binary (one shared library: the runtime keeps no global state), each with its
+    own flight history, stepped from four threads at once (ctypes releases the GIL in the calls): every output
+    equals the serial run bit for bit."""
+    import threading
+
+    _, path = wake_fmu
+    md = read_model_description(path)
+    unzipped = extract(path)
+    names = ("rotor_speed", "air_density", "thrust", "freestream_x", "freestream_y", "freestream_z")
+    out_vrs = [VR[n] for n in ("lambda_0", "mean_inflow", "wake_skew")] + list(range(VR_PROBE0, VR_PROBE0 + 6))
+
+    def history(seed):
+        rng = np.random.default_rng(seed)
+        return rng.uniform([30.0, 1.0, 20000.0, -40.0, -10.0, -5.0], [36.0, 1.3, 50000.0, 0.0, 10.0, 5.0],
+                           size=(300, 6))  # fmt: skip
+
+    def fly(seed, results):
+        fmu = FMU3Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
+                        instanceName=f"i{seed}")  # fmt: skip
+        fmu.instantiate()
+        fmu.enterInitializationMode(startTime=0.0)
+        h = history(seed)
+        fmu.setFloat64([VR[k] for k in names], list(h[0]))
+        fmu.exitInitializationMode()
+        rows = []
+        for k in range(1, h.shape[0]):
+            fmu.setFloat64([VR[n] for n in names], list(h[k]))
+            fmu.doStep(0.02 * (k - 1), 0.02)
+            rows.append(fmu.getFloat64(out_vrs))
+        fmu.terminate()
+        fmu.freeInstance()
+        results[seed] = rows
+
+    serial: dict = {}
+    for seed in range(4):
+        fly(seed, serial)
+    parallel: dict = {}
+    threads = [threading.Thread(target=fly, args=(seed, parallel)) for seed in range(4)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert parallel == serial
+    assert serial[0] != serial[1]  # the histories differ, so equality is not trivial
