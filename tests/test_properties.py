@@ -28,9 +28,9 @@ def test_core_from_any_trim_to_any_inputs_stays_finite_and_bounded(start, end):
     vortex-ring and windmill-brake regions, negative thrust): finite states, the floors respected and counted, and
     |λ_m| bounded: by momentum theory's scale sqrt(|C_T|/2) + |λ_f| (×2, + 0.05), plus 100 × the largest moment
     coefficient.  The last term is measured, not derived: a hub moment at almost no mass flow (C_T = 0, μ = 0.004)
-    makes large inflow gradients, and during their decay the state-based λ_m = (2/√3)[L⁻¹M_NH α]_(0,1) picks up
-    0.05 per 8e-4 of C_M through the even states (the same transient coupling as the thrust-step dip noted on
-    the issue)."""
+    makes large inflow gradients, and during their decay the state-based λ_m (FiniteStateModel.mean_inflow) picks
+    up 0.05 per 8e-4 of C_M through the even states' coupling (measured with THEORY's (2/√3)[L⁻¹M_NH α]_(0,1); the
+    bound holds as well for the odd projection used now)."""
     core = FixedStepCore(MODEL, 0.5)
     core.initialize_steady(*MODEL.tau_from_rotor_coefficients(start["ct"], start["cmx"], start["cmy"]),
                            start["mu"], start["lambda_f"])  # fmt: skip
