@@ -49,11 +49,25 @@ def register(sub) -> None:
     b.add_argument("--radius", type=float, default=6.7056, help="rotor radius R [m] (default 6.7056, the AH-1S: 22 ft)")
     b.add_argument("--out", type=Path, required=True, help="output .fmu")
     b.set_defaults(execute=run_build)
+    sk = fsub.add_parser("soak", help="many steps through a seeded random flight history, twice (bit-identical)")
+    sk.add_argument("--fmu", type=Path, required=True, help="the .fmu to soak")
+    sk.add_argument("--steps", type=int, default=1_000_000, help="internal steps per run (default 10^6)")
+    sk.add_argument("--seed", type=int, default=1, help="seed of the flight history (default 1)")
+    sk.add_argument("--out", type=Path, default=None, help="write the JSON result here too")
+    sk.set_defaults(execute=_run_soak)
     bench = sub.add_parser("bench", help="benchmarks: speed, scaling and headroom (results/bench.json)")
     bench.add_argument("--quick", action="store_true", help="short run (under a minute)")
     bench.add_argument("--json", action="store_true", help="print the figures as JSON")
     bench.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
     bench.set_defaults(execute=_run_bench)
+
+
+def _run_soak(args) -> int:
+    from .soak import run
+
+    if args.steps < 1:
+        raise InflowConfigError(f"--steps must be >= 1, got {args.steps}")
+    return run(args)
 
 
 def _run_bench(args) -> int:

@@ -168,3 +168,14 @@ def test_parallel_instances_in_threads_equal_serial_stepping(wake_fmu):
         th.join()
     assert parallel == serial
     assert serial[0] != serial[1]  # the histories differ, so equality is not trivial
+
+
+def test_soak_smoke_run_is_bit_identical_finite_and_bounded(tmp_path):
+    """`rotor-inflow fmu soak` on a small FMU, 2·10⁴ internal steps twice (the README's run is 10⁶)."""
+    from rotor_inflow_fmu.soak import soak
+
+    spec = FmuSpec(odd=4, even=2, step_s=0.002)
+    result = soak(build_fmu(spec, tmp_path / "s.fmu"), steps=20_000, seed=3)
+    assert result["bit_identical"]
+    for r in result["runs"]:
+        assert r["non_finite_outputs"] == 0 and r["mean_inflow_over_bound_max"] <= 1.0
