@@ -25,4 +25,5 @@ clean:
 	rm -rf $(VENV) build *.egg-info results
 
 bench: install
+	$(BIN)/python -m pip install --quiet -e '.[dev,peers]' || echo 'peers not installed: the bench runs without them'
 	$(BIN)/rotor-inflow bench --out results

@@ -218,6 +218,9 @@ def full(quick: bool = False) -> dict:
     figures["c_step_fraction_of_peak"] = flops / (figures["inflow_step_c_us_median"] * 1e-6) / (peak * 1e9)
     figures["numpy_step_fraction_of_peak"] = flops / (figures["numpy_step_us_median"] * 1e-6) / (peak * 1e9)
     figures["fmu_instance_bytes"] = instance_bytes(FmuSpec(odd=12, even=8, step_s=1 / 120, probes=PROBES))
+    from .peers import dynbem_steps
+
+    figures["peers"] = {"dynbem": dynbem_steps(quick)}  # None where not installed (pip install rotor-inflow[peers])
     return figures
 
 
