@@ -16,7 +16,8 @@ from .generate import FmuSpec, render_model_description, render_model_descriptio
 
 MODEL_IDENTIFIER = "rotor_inflow"
 CFLAGS = ["-std=c99", "-O3", "-funroll-loops", "-fPIC", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden"]
-RUNTIME = {3: ("model.h", "model.c", "fmi3.c"), 2: ("model.h", "model.c", "fmi2.c")}
+RUNTIME = {3: ("model.h", "model_internal.h", "model.c", "wake.c", "fmi3.c"),
+           2: ("model.h", "model_internal.h", "model.c", "wake.c", "fmi2.c")}
 HEADERS = {3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
            2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")}  # fmt: skip
 PLATFORM_DIR = {3: "x86_64-linux", 2: "linux64"}

@@ -3,20 +3,9 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "model.h"
+#include "model_internal.h"
 
-#define N_ALL (N_C + N_S)
-#define N_MAX (N_C > N_S ? N_C : N_S)
-#define PI 3.14159265358979323846
-
-typedef struct {
-    int n;
-    const double *gamma, *d, *mnh, *mnh_inv, *s;
-    const signed char *p1, *p2, *sign;
-    int i01;
-} SetTables;
-
-static void set_tables(int k, SetTables *t)
+void set_tables(int k, SetTables *t)
 {
     if (k == 0) {
         t->n = N_C; t->gamma = T_GAMMA_C; t->d = T_D_C; t->mnh = T_MNH_C; t->mnh_inv = T_MNHINV_C; t->s = T_S_C;
@@ -64,7 +53,7 @@ static void skew_parameter(double lambda_m, double mu, double lambda_f, double *
 /* ---------------------------------------------------------------------------------------------------------- */
 /* linear algebra                                                                                               */
 /* ---------------------------------------------------------------------------------------------------------- */
-static void influence(const SetTables *t, double x, double *L, int derivative)
+void influence(const SetTables *t, double x, double *L, int derivative)
 {
     double xp[MAX_POW + 1];
     int k, i, n2 = t->n * t->n;
@@ -75,7 +64,7 @@ static void influence(const SetTables *t, double x, double *L, int derivative)
     for (i = 0; i < n2; i++) L[i] = (xp[t->p1[i]] + (double)t->sign[i] * xp[t->p2[i]]) * t->gamma[i];
 }
 
-static void matvec(int n, const double *a, const double *x, double *y)
+void matvec(int n, const double *a, const double *x, double *y)
 {
     int i, j;
     for (i = 0; i < n; i++) {
@@ -163,7 +152,7 @@ static void loads(const Nondim *d, double *tau)
 }
 
 /* rotate harmonic pairs: the same field seen from an azimuth origin moved by delta (psi' = psi + delta) */
-static void rotate_states(const double *in, double *out, double delta)
+void rotate_states(const double *in, double *out, double delta)
 {
     int i;
     memcpy(out, in, sizeof(double) * N_ALL);
@@ -278,77 +267,6 @@ void model_reset(ModelData *m)
     memset(m->tau_hub, 0, sizeof(m->tau_hub));
 }
 
-/* ---------------------------------------------------------------------------------------------------------- */
-/* wake probes below the disk: the adjoint theorem with delays (rotor_inflow_fmu.wake_tables, THEORY 5.1-5.2)   */
-/* ---------------------------------------------------------------------------------------------------------- */
-/* the states in the hub frame: wind -> hub azimuth, and a clockwise rotor's y mirrored (FieldMap at hub points) */
-static void hub_states(const ModelData *m, const double *wind, double *hub)
-{
-    int i;
-    rotate_states(wind, hub, -m->beta);
-    if (m->rotation_sense < 0) for (i = 0; i < N_S; i++) hub[N_C + i] = -hub[N_C + i];
-}
-
-static void wake_push(ModelData *m)
-{
-    long slot = m->hist_count % WAKE_LEVELS;
-    hub_states(m, m->alpha, m->hist_x + slot * N_ALL);
-    memcpy(m->hist_tau + slot * N_ALL, m->tau_hub, sizeof(double) * N_ALL);
-    m->hist_count++;
-}
-
-/* a trimmed start: the initial state and loads held for all past time */
-static void wake_fill(ModelData *m)
-{
-    long k;
-    if (N_WAKE == 0) return;
-    m->hist_count = 0;
-    for (k = 0; k < WAKE_LEVELS; k++) wake_push(m);
-}
-
-#if N_WAKE > 0
-/* the quasi-steady adjoint states of loads given in the hub axes of the model orientation, in the hub frame:
- * Lambda = M_NH^-1 L(X) V^-1 S tau per set, in the wind frame (THEORY 5.2; inflow_core.wake.RotorWake._adjoint) */
-static void adjoint_hub(const ModelData *m, const double *L_c, const double *L_s, const double *tau_hm, double *out)
-{
-    double w[N_ALL], z[N_MAX], lz[N_MAX], lam[N_ALL];
-    int k, i;
-    rotate_states(tau_hm, w, m->beta);
-    memset(lam, 0, sizeof(lam));
-    for (k = 0; k < 2; k++) {
-        SetTables t;
-        set_tables(k, &t);
-        if (t.n == 0) continue;
-        for (i = 0; i < t.n; i++) z[i] = t.s[i] * w[k * N_C + i] / (i == t.i01 ? m->v_t : m->v_m);
-        matvec(t.n, k == 0 ? L_c : L_s, z, lz);
-        matvec(t.n, t.mnh_inv, lz, lam + k * N_C);
-    }
-    hub_states(m, lam, out);
-}
-
-/* the state vector `back` seconds before now, linear in time between the samples (the current state is the newest) */
-static void wake_delayed(const ModelData *m, const double *now, const double *hist, double back, double *out)
-{
-    double age0 = (double)(m->steps % WAKE_SAMPLE_STEPS) * FIXED_STEP, f, k;
-    const double *a, *b;
-    long lo;
-    int i;
-    if (back <= age0) {
-        f = age0 > 0.0 ? back / age0 : 0.0;
-        a = now;
-        b = hist + ((m->hist_count - 1) % WAKE_LEVELS) * N_ALL;
-    } else {
-        k = (back - age0) / WAKE_SAMPLE_S;
-        lo = (long)floor(k);
-        if (lo > WAKE_LEVELS - 2) lo = WAKE_LEVELS - 2;
-        f = k - (double)lo;
-        if (f > 1.0) f = 1.0;
-        a = hist + ((m->hist_count - 1 - lo) % WAKE_LEVELS) * N_ALL;
-        b = hist + ((m->hist_count - 2 - lo) % WAKE_LEVELS) * N_ALL;
-    }
-    for (i = 0; i < N_ALL; i++) out[i] = (1.0 - f) * a[i] + f * b[i];
-}
-#endif
 
 int model_initialize(ModelData *m, char *msg, int len)
 {
@@ -507,7 +425,7 @@ int model_step(ModelData *m, double dt, char *msg, int len)
 
 
 /* the MD weight of the blend at a point of hub position (x, y) and eta (outputs.FieldMap.md_weight_at, THEORY 4.5) */
-static double md_weight(const ModelData *m, double x, double y, double eta, double sin_chi)
+double md_weight(const ModelData *m, double x, double y, double eta, double sin_chi)
 {
     double cb = cos(m->beta), sb = sin(m->beta), xm = x, ym = m->rotation_sense * y;
     double xw = xm * cb + ym * sb, yw = -xm * sb + ym * cb;
@@ -518,71 +436,6 @@ static double md_weight(const ModelData *m, double x, double y, double eta, doub
     return bh / (1.0 + bh);
 }
 
-#if N_WAKE > 0
-/* v(a) = v(b+, t - T) + v*(c+, t - T) - v*(d, t) at every wake probe, hub frame [m/s] */
-static void wake_outputs(ModelData *m, const double *hub, double scale)
-{
-    double L_c_buf[N_C * N_C], L_s_buf[N_MAX * N_MAX], lam_now[N_ALL], xd[N_ALL], td[N_ALL], lam_d[N_ALL];
-    const double *L_c = L_c_buf, *L_s = L_s_buf;
-    double chi = m->skew, sin_chi = sin(m->skew), bh, u, fc, fb;
-    int p, i, j, j1, k, c, s;
-    SetTables t;
-    if (m->l_cache_valid && m->l_cache_x == m->skew_x) {  /* the last step's L: the same X, the same matrices */
-        L_c = m->l_cache_c;
-        L_s = m->l_cache_s;
-    } else {
-        set_tables(0, &t); influence(&t, m->skew_x, L_c_buf, 0);
-        if (N_S > 0) { set_tables(1, &t); influence(&t, m->skew_x, L_s_buf, 0); }
-    }
-    adjoint_hub(m, L_c, L_s, m->tau_hub, lam_now);
-    if (chi > WAKE_CHI_MAX) { chi = WAKE_CHI_MAX; m->clamp_count++; }   /* skew held at the tables' last node */
-    u = tan(chi) / WAKE_DTAN;                       /* the skew nodes are equally spaced in tan(chi) */
-    i = (int)floor(u);
-    if (i > WAKE_N_CHI - 2) i = WAKE_N_CHI - 2;
-    fc = u - (double)i;
-    bh = atan2(m->rotation_sense * sin(m->beta), cos(m->beta));     /* the wind's azimuth in the hub frame */
-    if (bh < 0.0) bh += 2.0 * PI;
-    u = bh / (2.0 * PI / WAKE_N_BETA);
-    j = (int)floor(u);
-    fb = u - (double)j;
-    j %= WAKE_N_BETA;
-    j1 = (j + 1) % WAKE_N_BETA;
-    for (p = 0; p < N_WAKE; p++) {
-        double back = T_WAKE_Z[p] / cos(chi) / (m->v_t * m->rotor_speed);  /* s / (V_T Omega) [s] */
-        double v[3] = {0.0, 0.0, 0.0}, yd[4], wd;
-        const double *corner[4];
-        double wc[4];
-        if (back > WAKE_HISTORY_S) { back = WAKE_HISTORY_S; m->clamp_count++; }  /* delay held at the history */
-        wake_delayed(m, hub, m->hist_x, back, xd);
-        wake_delayed(m, m->tau_hub, m->hist_tau, back, td);
-        adjoint_hub(m, L_c, L_s, td, lam_d);
-        corner[0] = T_WAKE_BC + (((size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA + j) * 6) * N_ALL;
-        corner[1] = T_WAKE_BC + (((size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA + j1) * 6) * N_ALL;
-        corner[2] = T_WAKE_BC + (((size_t)(p * WAKE_N_CHI + i + 1) * WAKE_N_BETA + j) * 6) * N_ALL;
-        corner[3] = T_WAKE_BC + (((size_t)(p * WAKE_N_CHI + i + 1) * WAKE_N_BETA + j1) * 6) * N_ALL;
-        wc[0] = (1.0 - fc) * (1.0 - fb); wc[1] = (1.0 - fc) * fb; wc[2] = fc * (1.0 - fb); wc[3] = fc * fb;
-        for (k = 0; k < 4; k++) {
-            for (c = 0; c < 3; c++) {
-                const double *rb = corner[k] + c * N_ALL, *rc = corner[k] + (3 + c) * N_ALL;  /* terms b, c */
-                double acc = 0.0;
-                for (s = 0; s < N_ALL; s++) acc += rb[s] * xd[s] + rc[s] * lam_d[s];
-                v[c] += wc[k] * acc;
-            }
-        }
-        for (k = 0; k < 4; k++) {
-            const double *r = T_WAKE_D + (size_t)(k * N_WAKE + p) * N_ALL;  /* rows NH, MD, u, v at d = -a */
-            double acc = 0.0;
-            for (s = 0; s < N_ALL; s++) acc += r[s] * lam_now[s];
-            yd[k] = acc;
-        }
-        wd = md_weight(m, T_WD_X[p], T_WD_Y[p], T_WD_ETA[p], sin_chi);
-        v[0] -= yd[2];
-        v[1] -= yd[3];
-        v[2] -= yd[0] + wd * (yd[1] - yd[0]);
-        for (c = 0; c < 3; c++) m->probe_uvw[3 * T_WAKE_SLOT[p] + c] = v[c] * scale;
-    }
-}
-#endif
 
 void model_outputs(ModelData *m)
 {

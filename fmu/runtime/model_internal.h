@@ -1,0 +1,33 @@
+/* rotor-inflow FMU: what model.c and wake.c share (not part of the FMI interface; hidden at link time). */
+#ifndef ROTOR_INFLOW_MODEL_INTERNAL_H
+#define ROTOR_INFLOW_MODEL_INTERNAL_H
+
+#include "model.h"
+
+#define N_ALL (N_C + N_S)
+#define N_MAX (N_C > N_S ? N_C : N_S)
+#define PI 3.14159265358979323846
+
+typedef struct {
+    int n;
+    const double *gamma, *d, *mnh, *mnh_inv, *s;
+    const signed char *p1, *p2, *sign;
+    int i01;
+} SetTables;
+
+void set_tables(int k, SetTables *t);
+void influence(const SetTables *t, double x, double *L, int derivative);
+void matvec(int n, const double *a, const double *x, double *y);
+/* the same field seen from an azimuth origin moved by delta (psi' = psi + delta) */
+void rotate_states(const double *in, double *out, double delta);
+/* the MD weight of the blend at a hub point (x, y) with spheroidal eta (THEORY 4.5) */
+double md_weight(const ModelData *m, double x, double y, double eta, double sin_chi);
+
+/* wake.c: the wake probes below the disk (rotor_inflow_fmu.wake_tables) */
+void wake_push(ModelData *m);
+void wake_fill(ModelData *m);
+#if N_WAKE > 0
+void wake_outputs(ModelData *m, const double *hub, double scale);
+#endif
+
+#endif

@@ -1,0 +1,144 @@
+/* rotor-inflow FMU: the wake probes below the disk, by the adjoint theorem with delays (THEORY 5.1-5.2;
+ * rotor_inflow_fmu.wake_tables and its numpy oracle in reference.py). */
+#include <math.h>
+#include <string.h>
+
+#include "model_internal.h"
+
+/* ---------------------------------------------------------------------------------------------------------- */
+/* wake probes below the disk: the adjoint theorem with delays (rotor_inflow_fmu.wake_tables, THEORY 5.1-5.2)   */
+/* ---------------------------------------------------------------------------------------------------------- */
+/* the states in the hub frame: wind -> hub azimuth, and a clockwise rotor's y mirrored (FieldMap at hub points) */
+static void hub_states(const ModelData *m, const double *wind, double *hub)
+{
+    int i;
+    rotate_states(wind, hub, -m->beta);
+    if (m->rotation_sense < 0) for (i = 0; i < N_S; i++) hub[N_C + i] = -hub[N_C + i];
+}
+
+void wake_push(ModelData *m)
+{
+    long slot = m->hist_count % WAKE_LEVELS;
+    hub_states(m, m->alpha, m->hist_x + slot * N_ALL);
+    memcpy(m->hist_tau + slot * N_ALL, m->tau_hub, sizeof(double) * N_ALL);
+    m->hist_count++;
+}
+
+/* a trimmed start: the initial state and loads held for all past time */
+void wake_fill(ModelData *m)
+{
+    long k;
+    if (N_WAKE == 0) return;
+    m->hist_count = 0;
+    for (k = 0; k < WAKE_LEVELS; k++) wake_push(m);
+}
+
+#if N_WAKE > 0
+/* the quasi-steady adjoint states of loads given in the hub axes of the model orientation, in the hub frame:
+ * Lambda = M_NH^-1 L(X) V^-1 S tau per set, in the wind frame (THEORY 5.2; inflow_core.wake.RotorWake._adjoint) */
+static void adjoint_hub(const ModelData *m, const double *L_c, const double *L_s, const double *tau_hm, double *out)
+{
+    double w[N_ALL], z[N_MAX], lz[N_MAX], lam[N_ALL];
+    int k, i;
+    rotate_states(tau_hm, w, m->beta);
+    memset(lam, 0, sizeof(lam));
+    for (k = 0; k < 2; k++) {
+        SetTables t;
+        set_tables(k, &t);
+        if (t.n == 0) continue;
+        for (i = 0; i < t.n; i++) z[i] = t.s[i] * w[k * N_C + i] / (i == t.i01 ? m->v_t : m->v_m);
+        matvec(t.n, k == 0 ? L_c : L_s, z, lz);
+        matvec(t.n, t.mnh_inv, lz, lam + k * N_C);
+    }
+    hub_states(m, lam, out);
+}
+
+/* the state vector `back` seconds before now, linear in time between the samples (the current state is the newest) */
+static void wake_delayed(const ModelData *m, const double *now, const double *hist, double back, double *out)
+{
+    double age0 = (double)(m->steps % WAKE_SAMPLE_STEPS) * FIXED_STEP, f, k;
+    const double *a, *b;
+    long lo;
+    int i;
+    if (back <= age0) {
+        f = age0 > 0.0 ? back / age0 : 0.0;
+        a = now;
+        b = hist + ((m->hist_count - 1) % WAKE_LEVELS) * N_ALL;
+    } else {
+        k = (back - age0) / WAKE_SAMPLE_S;
+        lo = (long)floor(k);
+        if (lo > WAKE_LEVELS - 2) lo = WAKE_LEVELS - 2;
+        f = k - (double)lo;
+        if (f > 1.0) f = 1.0;
+        a = hist + ((m->hist_count - 1 - lo) % WAKE_LEVELS) * N_ALL;
+        b = hist + ((m->hist_count - 2 - lo) % WAKE_LEVELS) * N_ALL;
+    }
+    for (i = 0; i < N_ALL; i++) out[i] = (1.0 - f) * a[i] + f * b[i];
+}
+#endif
+
+#if N_WAKE > 0
+/* v(a) = v(b+, t - T) + v*(c+, t - T) - v*(d, t) at every wake probe, hub frame [m/s] */
+void wake_outputs(ModelData *m, const double *hub, double scale)
+{
+    double L_c_buf[N_C * N_C], L_s_buf[N_MAX * N_MAX], lam_now[N_ALL], xd[N_ALL], td[N_ALL], lam_d[N_ALL];
+    const double *L_c = L_c_buf, *L_s = L_s_buf;
+    double chi = m->skew, sin_chi = sin(m->skew), bh, u, fc, fb;
+    int p, i, j, j1, k, c, s;
+    SetTables t;
+    if (m->l_cache_valid && m->l_cache_x == m->skew_x) {  /* the last step's L: the same X, the same matrices */
+        L_c = m->l_cache_c;
+        L_s = m->l_cache_s;
+    } else {
+        set_tables(0, &t); influence(&t, m->skew_x, L_c_buf, 0);
+        if (N_S > 0) { set_tables(1, &t); influence(&t, m->skew_x, L_s_buf, 0); }
+    }
+    adjoint_hub(m, L_c, L_s, m->tau_hub, lam_now);
+    if (chi > WAKE_CHI_MAX) { chi = WAKE_CHI_MAX; m->clamp_count++; }   /* skew held at the tables' last node */
+    u = tan(chi) / WAKE_DTAN;                       /* the skew nodes are equally spaced in tan(chi) */
+    i = (int)floor(u);
+    if (i > WAKE_N_CHI - 2) i = WAKE_N_CHI - 2;
+    fc = u - (double)i;
+    bh = atan2(m->rotation_sense * sin(m->beta), cos(m->beta));     /* the wind's azimuth in the hub frame */
+    if (bh < 0.0) bh += 2.0 * PI;
+    u = bh / (2.0 * PI / WAKE_N_BETA);
+    j = (int)floor(u);
+    fb = u - (double)j;
+    j %= WAKE_N_BETA;
+    j1 = (j + 1) % WAKE_N_BETA;
+    for (p = 0; p < N_WAKE; p++) {
+        double back = T_WAKE_Z[p] / cos(chi) / (m->v_t * m->rotor_speed);  /* s / (V_T Omega) [s] */
+        double v[3] = {0.0, 0.0, 0.0}, yd[4], wd;
+        const double *corner[4];
+        double wc[4];
+        if (back > WAKE_HISTORY_S) { back = WAKE_HISTORY_S; m->clamp_count++; }  /* delay held at the history */
+        wake_delayed(m, hub, m->hist_x, back, xd);
+        wake_delayed(m, m->tau_hub, m->hist_tau, back, td);
+        adjoint_hub(m, L_c, L_s, td, lam_d);
+        corner[0] = T_WAKE_BC + (((size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA + j) * 6) * N_ALL;
+        corner[1] = T_WAKE_BC + (((size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA + j1) * 6) * N_ALL;
+        corner[2] = T_WAKE_BC + (((size_t)(p * WAKE_N_CHI + i + 1) * WAKE_N_BETA + j) * 6) * N_ALL;
+        corner[3] = T_WAKE_BC + (((size_t)(p * WAKE_N_CHI + i + 1) * WAKE_N_BETA + j1) * 6) * N_ALL;
+        wc[0] = (1.0 - fc) * (1.0 - fb); wc[1] = (1.0 - fc) * fb; wc[2] = fc * (1.0 - fb); wc[3] = fc * fb;
+        for (k = 0; k < 4; k++) {
+            for (c = 0; c < 3; c++) {
+                const double *rb = corner[k] + c * N_ALL, *rc = corner[k] + (3 + c) * N_ALL;  /* terms b, c */
+                double acc = 0.0;
+                for (s = 0; s < N_ALL; s++) acc += rb[s] * xd[s] + rc[s] * lam_d[s];
+                v[c] += wc[k] * acc;
+            }
+        }
+        for (k = 0; k < 4; k++) {
+            const double *r = T_WAKE_D + (size_t)(k * N_WAKE + p) * N_ALL;  /* rows NH, MD, u, v at d = -a */
+            double acc = 0.0;
+            for (s = 0; s < N_ALL; s++) acc += r[s] * lam_now[s];
+            yd[k] = acc;
+        }
+        wd = md_weight(m, T_WD_X[p], T_WD_Y[p], T_WD_ETA[p], sin_chi);
+        v[0] -= yd[2];
+        v[1] -= yd[3];
+        v[2] -= yd[0] + wd * (yd[1] - yd[0]);
+        for (c = 0; c < 3; c++) m->probe_uvw[3 * T_WAKE_SLOT[p] + c] = v[c] * scale;
+    }
+}
+#endif
