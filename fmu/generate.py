@@ -34,9 +34,12 @@ VR = {
     "time": 0, "rotor_speed": 1, "air_density": 2, "freestream_x": 3, "freestream_y": 4, "freestream_z": 5,
     "thrust": 6, "roll_moment": 7, "pitch_moment": 8, "radius": 10, "rotation_sense": 11, "lambda_0": 20,
     "lambda_1c": 21, "lambda_1s": 22, "mean_inflow": 23, "wake_skew": 24, "mass_flow": 25, "clamp_count": 26,
-    "disk_inflow": 30,
+    "disk_inflow": 30, "tau": 10000,
 }  # fmt: skip
 VR_PROBE0 = 100
+#: the ``tau`` input's description (its element names follow)
+TAU_DESCRIPTION = ("optional loads τ (THEORY 2.3: over ρπR²(ΩR)²), added to those of thrust and moments; the rotor's "
+                   "own azimuth from the tail, hub-fixed; elements: ")  # fmt: skip
 #: doStep refuses a communication step of more internal steps than this (1e6 ≈ 17 min at 1 ms: a typo such as
 #: 1e9 s would otherwise run for days)
 MAX_STEPS_PER_CALL = 1_000_000
@@ -132,6 +135,17 @@ def output_points(spec: FmuSpec) -> np.ndarray:
     return np.vstack([grid_points(spec), probes])
 
 
+def tau_slots(model: FiniteStateModel) -> list[int]:
+    """Where each element of the ``tau`` input goes in the state vector [cos; sin]: the odd states of the cosine set,
+    then of the sine set (only odd states carry loads, THEORY 2.3)."""
+    return list(range(model.cos.n_odd)) + [model.cos.size + k for k in range(model.sin.n_odd)]
+
+
+def tau_names(model: FiniteStateModel) -> list[str]:
+    return [f"{kind}{m},{n}" for kind, sset in (("c", model.cos), ("s", model.sin))
+            for (m, n) in sset.states[: sset.n_odd]]  # fmt: skip
+
+
 def probe_slots(spec: FmuSpec) -> tuple[list[int], list[int]]:
     """Indices into the spec's probe list of the field probes (z <= 0) and of the wake probes (z > 0)."""
     return ([i for i, p in enumerate(spec.probes) if p.z <= 0], [i for i, p in enumerate(spec.probes) if p.z > 0])
@@ -162,6 +176,7 @@ def tables(spec: FmuSpec) -> dict[str, np.ndarray]:
     t["T_OUT_X"] = pts[:, 0]
     t["T_OUT_Y"] = pts[:, 1]
     t["T_OUT_ETA"] = fmap.eta
+    t["T_TAU_SLOT"] = np.array(tau_slots(model) or [0], dtype=np.int32)
     field_slots, wake_slots = probe_slots(spec)
     t["T_PROBE_SLOT"] = np.array(field_slots or [0], dtype=np.int32)
     t["T_WAKE_SLOT"] = np.array(wake_slots or [0], dtype=np.int32)
@@ -187,7 +202,8 @@ def render_config_h(spec: FmuSpec) -> str:
     field_slots, wake_slots = probe_slots(spec)
     sample_steps = int(round(spec.wake_sample_s / spec.step_s))
     defs = {
-        "N_C": c.size, "N_CO": c.n_odd, "N_S": s.size, "N_GRID": n_grid, "N_PROBE": len(spec.probes),
+        "N_C": c.size, "N_CO": c.n_odd, "N_S": s.size, "N_TAU": c.n_odd + s.n_odd, "N_GRID": n_grid,
+        "N_PROBE": len(spec.probes),
         "N_OUT": n_grid + len(field_slots), "N_WAKE": len(wake_slots), "WAKE_DIM": max(len(wake_slots), 1),
         "WAKE_N_CHI": WAKE_SKEW_NODES, "WAKE_N_BETA": WAKE_AZIMUTHS,
         "WAKE_SAMPLE_STEPS": sample_steps, "WAKE_LEVELS": wake_levels(spec) if wake_slots else 1,
@@ -261,6 +277,12 @@ def render_model_description(spec: FmuSpec, model_identifier: str = "rotor_inflo
     for name, unit, start, desc in inputs:
         v.append(f'    <Float64 name="{name}" valueReference="{VR[name]}" causality="input" variability="continuous" '
                  f'unit="{unit}" start="{_c_literal(start)}" description="{escape(desc)}"/>')  # fmt: skip
+    model = FiniteStateModel(spec.odd, spec.even)
+    n_tau = model.cos.n_odd + model.sin.n_odd
+    zeros = " ".join(["0.0"] * n_tau)
+    v.append(f'    <Float64 name="tau" valueReference="{VR["tau"]}" causality="input" variability="continuous" '
+             f'start="{zeros}" description="{escape(TAU_DESCRIPTION + ", ".join(tau_names(model)))}">\n'
+             f'      <Dimension start="{n_tau}"/>\n    </Float64>')  # fmt: skip
     v.append(f'    <Float64 name="radius" valueReference="{VR["radius"]}" causality="parameter" variability="fixed" '
              f'unit="m" start="{_c_literal(spec.radius_m)}" description="rotor radius R (the probe maps were made for '
              'this value)"/>')  # fmt: skip
@@ -373,6 +395,9 @@ def render_model_description_fmi2(spec: FmuSpec, source_files: list[str], model_
          "exact")  # fmt: skip
     real("rotation_sense", VR["rotation_sense"], "parameter", "fixed", "", 1.0, "+1 CCW seen from above, -1 CW",
          "exact")  # fmt: skip
+    for i, tname in enumerate(tau_names(FiniteStateModel(spec.odd, spec.even))):
+        real(f"tau_{i}", VR["tau"] + i, "input", "continuous", "", 0.0, f"optional load τ {tname} (THEORY 2.3), "
+             "added to those of thrust and moments; the rotor's own azimuth from the tail, hub-fixed")  # fmt: skip
     outputs = []
     for name, unit in (("lambda_0", ""), ("lambda_1c", ""), ("lambda_1s", ""), ("mean_inflow", ""),
                        ("wake_skew", "rad"), ("mass_flow", "")):  # fmt: skip

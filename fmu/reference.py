@@ -49,6 +49,8 @@ class ReferenceFmu:
         self.sense = rotation_sense
         self.inputs = dict.fromkeys(INPUTS, 0.0)
         self.inputs.update(rotor_speed=spec.default_rotor_speed, air_density=1.225)
+        self.n_tau = self.model.cos.n_odd + self.model.sin.n_odd
+        self.inputs["tau"] = np.zeros(self.n_tau)  # the optional τ input (rotor azimuth, hub-fixed)
         self.beta = 0.0
         self.n_grid = spec.grid_radii * spec.grid_azimuths
         self.field_slots, self.wake_slots = probe_slots(spec)
@@ -78,8 +80,13 @@ class ReferenceFmu:
         pitch = i["pitch_moment"] / (i["air_density"] * area * r * omega_r * omega_r)
         cb, sb = math.cos(beta), math.sin(beta)
         c_roll, c_pitch = roll * cb + pitch * sb, -roll * sb + pitch * cb
-        tau = self.model.tau_from_rotor_coefficients(ct, c_roll, c_pitch)
-        return q / omega_r, i["freestream_z"] / omega_r, beta, tau
+        tau_c, tau_s = self.model.tau_from_rotor_coefficients(ct, c_roll, c_pitch)
+        given = np.asarray(i["tau"], dtype=float)
+        k = self.model.cos.n_odd
+        g_c, g_s = np.zeros(self.model.cos.size), np.zeros(self.model.sin.size)
+        g_c[:k], g_s[: self.n_tau - k] = given[:k], given[k:]
+        w_c, w_s = rotate_states(self.model, g_c, g_s, beta)  # the rotor's own azimuth into the wind frame
+        return q / omega_r, i["freestream_z"] / omega_r, beta, (tau_c + w_c, tau_s + w_s)
 
     def initialize(self) -> None:
         mu, lf, beta, tau = self._nondim(0.0)

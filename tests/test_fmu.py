@@ -238,7 +238,9 @@ def test_exported_symbols_and_start_values(fmus):
     fmu = _slave(path)
     for v in md.modelVariables:
         if v.causality in ("input", "parameter") and v.type == "Float64":
-            assert fmu.getFloat64([v.valueReference])[0] == float(v.start), v.name
+            starts = [float(x) for x in str(v.start).split()]  # an array (tau) lists every element's start
+            n = int(v.dimensions[0].start) if v.dimensions else 1
+            assert len(starts) == n and fmu.getFloat64([v.valueReference], nValues=n) == starts, v.name
     fmu.freeInstance()
 
 

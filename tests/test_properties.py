@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from inflow_core.errors import InflowError
@@ -23,24 +23,27 @@ flight = st.fixed_dictionaries({
 
 @SETTINGS
 @given(start=flight, end=flight)
+@example(start={"ct": 0.0, "cmx": 0.0, "cmy": 9.946e-4, "mu": 0.0, "lambda_f": 0.0, "h": 1.0},
+         end={"ct": 0.0, "cmx": 0.0, "cmy": 0.0, "mu": 1.0, "lambda_f": 0.0, "h": 1.0})  # the case that broke 100 C_M
 def test_core_from_any_trim_to_any_inputs_stays_finite_and_bounded(start, end):
     """From the steady state of one random condition, 100 steps at another (μ 0–1, λ_f −0.3–0.3 through the
     vortex-ring and windmill-brake regions, negative thrust): finite states, the floors respected and counted, and
-    |λ_m| bounded: by momentum theory's scale sqrt(|C_T|/2) + |λ_f| (×2, + 0.05), plus 100 × the largest moment
-    coefficient.  The last term is measured, not derived: a hub moment at almost no mass flow (C_T = 0, μ = 0.004)
-    makes large inflow gradients, and during their decay the state-based λ_m (FiniteStateModel.mean_inflow) picks
-    up 0.05 per 8e-4 of C_M through the even states' coupling (measured with THEORY's (2/√3)[L⁻¹M_NH α]_(0,1); the
-    bound holds as well for the odd projection used now)."""
+    |λ_m| bounded: by momentum theory's scale sqrt(|C_T|/2) + |λ_f| (×2, + 0.05), plus the scale of the states when
+    a hub moment meets a mass flow on its floor, (2/√3) τ_M / MIN_MASS_FLOW with τ_M = ½ sqrt(15/2) C_M (steady:
+    α ~ τ/V).  That last term replaces an earlier fit, 100 C_M, which hypothesis broke: from a moment-only hover
+    (C_T = 0, C_M = 1e-3, μ = 0) to μ = 1 with no loads, λ_m reaches 0.22 (0.39 with THEORY's (2/√3)[L⁻¹M_NH α]);
+    the bound is 1.6 there, and a blow-up would pass it by orders of magnitude."""
     core = FixedStepCore(MODEL, 0.5)
     core.initialize_steady(*MODEL.tau_from_rotor_coefficients(start["ct"], start["cmx"], start["cmy"]),
                            start["mu"], start["lambda_f"])  # fmt: skip
     tau = MODEL.tau_from_rotor_coefficients(end["ct"], end["cmx"], end["cmy"])
     bound = math.sqrt(max(abs(start["ct"]), abs(end["ct"])) / 2) + abs(start["lambda_f"]) + abs(end["lambda_f"])
     moments = max(abs(start["cmx"]), abs(start["cmy"]), abs(end["cmx"]), abs(end["cmy"]))
+    tau_moment = 0.5 * math.sqrt(7.5) * moments  # THEORY 2.3
     for _ in range(100):
         s = core.step(*tau, end["mu"], end["lambda_f"], h=end["h"])
         assert np.all(np.isfinite(s.alpha_c)) and np.all(np.isfinite(s.alpha_s)) and math.isfinite(s.lambda_m)
-        assert abs(s.lambda_m) <= 2.0 * bound + 0.05 + 100.0 * moments
+        assert abs(s.lambda_m) <= 2.0 * bound + 0.05 + (2.0 / math.sqrt(3.0)) * tau_moment / MIN_MASS_FLOW
         assert s.flow.V_T >= MIN_MASS_FLOW and s.flow.V_m >= MIN_MASS_FLOW
     raw_vt = math.hypot(end["mu"], end["lambda_f"] + s.lambda_m)
     if raw_vt < MIN_MASS_FLOW:

@@ -269,28 +269,33 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                           size_t nValueReferences, const fmi3Float64 values[], size_t nValues)
 {
     Instance *c = (Instance *)instance;
-    size_t i;
+    size_t i, j, k = 0;
     if (!c) return fmi3Error;
     if (c->phase == ST_TERMINATED) { logf3(c, fmi3Error, "fmi3SetFloat64 after fmi3Terminate"); return fmi3Error; }
-    if (nValues != nValueReferences) { logf3(c, fmi3Error, "nValues = %zu for %zu scalar references", nValues, nValueReferences); return fmi3Error; }
     for (i = 0; i < nValueReferences; i++) {  /* check every value first: a refused call changes nothing */
         size_t count;
         int w;
         double *p = model_variable(&c->m, valueReferences[i], 0, &count, &w);
-        if (!p || !w || count != 1) { logf3(c, fmi3Error, "value reference %u cannot be set", valueReferences[i]); return fmi3Error; }
+        if (!p || !w) { logf3(c, fmi3Error, "value reference %u cannot be set", valueReferences[i]); return fmi3Error; }
         if (w == 2 && c->phase != ST_INSTANTIATED && c->phase != ST_INITIALIZATION) {
             logf3(c, fmi3Error, "parameter %u is fixed after initialisation", valueReferences[i]);
             return fmi3Error;
         }
-        if (!isfinite(values[i])) {
-            logf3(c, fmi3Error, "value %g for reference %u is not finite", values[i], valueReferences[i]);
-            return fmi3Error;
+        if (k + count > nValues) { logf3(c, fmi3Error, "values array too short (%zu)", nValues); return fmi3Error; }
+        for (j = 0; j < count; j++, k++) {
+            if (!isfinite(values[k])) {
+                logf3(c, fmi3Error, "value %g for reference %u (element %zu) is not finite", values[k],
+                      valueReferences[i], j);
+                return fmi3Error;
+            }
         }
     }
-    for (i = 0; i < nValueReferences; i++) {
+    if (k != nValues) { logf3(c, fmi3Error, "nValues = %zu, the references hold %zu values", nValues, k); return fmi3Error; }
+    for (i = 0, k = 0; i < nValueReferences; i++) {
         size_t count;
         int w;
-        *model_variable(&c->m, valueReferences[i], 0, &count, &w) = values[i];
+        double *p = model_variable(&c->m, valueReferences[i], 0, &count, &w);
+        for (j = 0; j < count; j++) p[j] = values[k++];
     }
     return fmi3OK;
 }

@@ -143,12 +143,20 @@ static Nondim nondimensional(const ModelData *m, double beta_keep)
     return d;
 }
 
-static void loads(const Nondim *d, double *tau)
+static void loads(const ModelData *m, const Nondim *d, double *tau)
 {
+    double given[N_ALL], wind[N_ALL];
+    int i;
     memset(tau, 0, sizeof(double) * N_ALL);
     tau[I01] = TAU_CT * d->ct;                              /* THEORY 2.3: tau_1^0 = (sqrt3/4) C_T */
     if (I12C >= 0) tau[I12C] = TAU_MOMENT * (-d->c_pitch);   /* tau_2^1 = 1/2 sqrt(15/2) C_c, C_c = -C_M */
     if (I12S >= 0) tau[N_C + I12S] = TAU_MOMENT * (-d->c_roll);
+    if (N_TAU == 0) return;
+    /* the tau inputs: the rotor's own azimuth from the tail, hub-fixed (the model orientation), into the wind frame */
+    memset(given, 0, sizeof(given));
+    for (i = 0; i < N_TAU; i++) given[T_TAU_SLOT[i]] = m->tau_in[i];
+    rotate_states(given, wind, d->beta);
+    for (i = 0; i < N_ALL; i++) tau[i] += wind[i];
 }
 
 /* rotate harmonic pairs: the same field seen from an azimuth origin moved by delta (psi' = psi + delta) */
@@ -237,6 +245,13 @@ int model_check_inputs(const ModelData *m, char *msg, int len)
     for (i = 0; i < 9; i++) {
         if (!isfinite(vals[i])) { snprintf(msg, len, "%s = %g is not finite", names[i], vals[i]); return -1; }
     }
+    for (i = 0; i < N_TAU; i++) {
+        if (!isfinite(m->tau_in[i])) { snprintf(msg, len, "tau[%d] = %g is not finite", i, m->tau_in[i]); return -1; }
+        if (fabs(m->tau_in[i]) > 1e3) {  /* loads over rho pi R^2 (Omega R)^2: 1e3 is 10^5 times a rotor's C_T */
+            snprintf(msg, len, "tau[%d] = %g is outside [-1e3, 1e3]", i, m->tau_in[i]);
+            return -1;
+        }
+    }
     if (m->rotor_speed <= 0) { snprintf(msg, len, "rotor_speed = %g rad/s must be > 0", m->rotor_speed); return -1; }
     if (m->air_density <= 0) { snprintf(msg, len, "air_density = %g kg/m3 must be > 0", m->air_density); return -1; }
     if (m->radius <= 0) { snprintf(msg, len, "radius = %g m must be > 0", m->radius); return -1; }
@@ -277,7 +292,7 @@ int model_initialize(ModelData *m, char *msg, int len)
     if (model_check_inputs(m, msg, len)) return -1;
     model_reset(m);
     d = nondimensional(m, 0.0);
-    loads(&d, tau);
+    loads(m, &d, tau);
     lam = steady_lambda(tau[I01], d.mu, d.lambda_f);
     if (!isfinite(lam)) { snprintf(msg, len, "no steady mean inflow for C_T = %g", d.ct); return -1; }
     f = rotor_flow(lam, d.mu, d.lambda_f);
@@ -415,7 +430,7 @@ int model_step(ModelData *m, double dt, char *msg, int len)
         memcpy(m->alpha, rotated, sizeof(rotated));
         m->beta = d.beta;
     }
-    loads(&d, tau);
+    loads(m, &d, tau);
     m->mu = d.mu; m->lambda_f = d.lambda_f;
     if (core_step(m, tau, d.mu, d.lambda_f, m->rotor_speed * dt, msg, len)) return -1;
     rotate_states(tau, m->tau_hub, -m->beta);
@@ -495,6 +510,8 @@ double *model_variable(ModelData *m, unsigned vr, int scalar_arrays, size_t *cou
     default: break;
     }
     if (!scalar_arrays && vr == VR_DISK_INFLOW) { *count = N_GRID; return m->disk_w; }
+    if (N_TAU > 0 && !scalar_arrays && vr == VR_TAU) { *count = N_TAU; *writable = 1; return m->tau_in; }
+    if (N_TAU > 0 && scalar_arrays && vr >= VR_TAU && vr < VR_TAU + N_TAU) { *writable = 1; return &m->tau_in[vr - VR_TAU]; }
     if (scalar_arrays && vr >= VR_DISK_INFLOW && vr < VR_DISK_INFLOW + N_GRID) return &m->disk_w[vr - VR_DISK_INFLOW];
     if (vr >= VR_PROBE0 && vr < VR_PROBE0 + 3 * N_PROBE) return &m->probe_uvw[vr - VR_PROBE0];
     return NULL;

@@ -13,6 +13,7 @@
 typedef struct {
     /* inputs (SI, hub frame: x nose, y right, z down the shaft) */
     double rotor_speed, air_density, freestream[3], thrust, roll_moment, pitch_moment;
+    double tau_in[N_TAU > 0 ? N_TAU : 1];   /* optional loads tau (THEORY 2.3) of the odd states, rotor azimuth */
     /* parameters */
     double radius, rotation_sense;
     /* states (wind frame of THEORY, model orientation) */
