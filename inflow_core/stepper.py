@@ -42,6 +42,10 @@ GAMMA_SDIRK = 1.0 - 1.0 / math.sqrt(2.0)  # Alexander's 2-stage SDIRK: order 2, 
 #: extrapolated linearly in X in between (the error is O(ΔX²) with ΔX = O(8h)): second order is kept, and an LU
 #: per step is saved.
 CONSISTENCY_REFRESH = 8
+#: ... and sooner when the skew parameter has moved by more than this since (a step of the flight state, say): the
+#: linear extrapolation is then no longer small.  Measured: a step from climb at μ = 0.28 to descent at μ = 0.02
+#: jumped X by O(1), and the stale row made λ_m = 2.2 with (12, 8) (the soak, rotor_inflow_fmu.soak)
+CONSISTENCY_MAX_DX = 0.02
 
 
 @dataclass
@@ -170,7 +174,7 @@ class FixedStepCore:
                 L_mid = L
         row, drow, row_x = st.consistency_row, st.consistency_drow, st.consistency_x
         if self.mode == "rotor":  # the cosine set always holds (0, 1)
-            if row is None or st.steps % CONSISTENCY_REFRESH == 0:
+            if row is None or st.steps % CONSISTENCY_REFRESH == 0 or abs(flow.X - row_x) > CONSISTENCY_MAX_DX:
                 row, drow = self._mean_inflow_rows(L_mid, flow.X)
                 row_x = flow.X
             g = self.model.cos.M_NH[: self.model.cos.n_odd] @ new_alpha[0]  # (M_NH α_c)_odd

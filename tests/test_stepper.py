@@ -238,3 +238,4 @@ def test_variable_step_length():
     assert st.lambda_m == pytest.approx(lam, rel=1e-12)
     with pytest.raises(InflowConfigError, match="step h must be finite and > 0"):
         core.step(*tau, 0.1, 0.01, h=-1.0)
+

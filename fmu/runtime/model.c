@@ -358,13 +358,14 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
     }
     /* lambda_m = G [L_oo(X)^-1 (M_NH alpha_c)_odd]_(0,1) at the new state's own skew (FiniteStateModel.mean_inflow,
      * FixedStepCore._mean_inflow): the row q = e0^T L_oo^-1 and dq/dX are refreshed every CONSISTENCY_REFRESH
-     * steps and extrapolated linearly in X between refreshes; two Newton steps on lambda = G q(X(lambda)) g */
+     * steps, or sooner when X has moved by more than CONSISTENCY_MAX_DX, and extrapolated linearly in X in
+     * between; two Newton steps on lambda = G q(X(lambda)) g */
     {
         double g[N_CO], a = 0.0, b = 0.0, lam;
         int it;
         SetTables t;
         set_tables(0, &t);
-        if (!m->have_row || m->steps % CONSISTENCY_REFRESH == 0) {
+        if (!m->have_row || m->steps % CONSISTENCY_REFRESH == 0 || fabs(f.x - m->row_x) > CONSISTENCY_MAX_DX) {
             double loo[N_CO * N_CO], dL[N_C * N_C], tq[N_CO];
             for (i = 0; i < N_CO; i++) for (j = 0; j < N_CO; j++) loo[i * N_CO + j] = Lmid[i * N_C + j];
             if (lu_factor(N_CO, loo, piv)) {
