@@ -33,9 +33,11 @@ DOWNWASH_INPUTS = {
     "propulsion/engine/phi-downwash-rad": "bridge/phi-downwash-rad",
 }
 QBAR_INPUT = ("propulsion/engine/vi-fps", "bridge/vi-fps")
+#: the wing's own downwash channel (the stock ah1s has one, shared with the horizontal tail)
+WING_INPUTS = ("bridge/theta-downwash-wing-rad", "bridge/phi-downwash-wing-rad", "bridge/vi-wing-fps")
 FORCE_PROPERTIES = ("bridge/force-x-lbs", "bridge/force-y-lbs", "bridge/force-z-lbs")
 MOMENT_PROPERTIES = ("bridge/moment-l-lbsft", "bridge/moment-m-lbsft", "bridge/moment-n-lbsft")
-BRIDGE_PROPERTIES = (*DOWNWASH_INPUTS.values(), QBAR_INPUT[1], *FORCE_PROPERTIES, *MOMENT_PROPERTIES)
+BRIDGE_PROPERTIES = (*DOWNWASH_INPUTS.values(), QBAR_INPUT[1], *WING_INPUTS, *FORCE_PROPERTIES, *MOMENT_PROPERTIES)
 
 
 class AircraftError(RuntimeError):
@@ -146,6 +148,58 @@ def _location(xml: str, name: str) -> tuple[float, float, float]:
     return tuple(_number(m.group(1), t, name) for t in ("x", "y", "z"))
 
 
+_WING_FUNCTIONS = """
+    <!-- rotor-inflow bridge: the wing's own downwash (the horizontal tail keeps the stock channel) -->
+    <function name="aero/alpha-downwash-wing-rad">
+      <difference> <v> -1.570796 </v> <p> aero/theta-downwash-wing-delayed-rad </p> </difference>
+    </function>
+    <function name="aero/alpha-dw-diff-wing-rad">
+      <difference> <p> aero/alpha-downwash-wing-rad </p> <p> aero/alpha-rad </p> </difference>
+    </function>
+    <function name="aero/downwash-qbar-wing-psf">
+      <product>
+        <value> 0.5 </value> <property> atmosphere/rho-slugs_ft3 </property>
+        <sum> <property> bridge/vi-wing-fps </property> <property> velocities/vt-fps </property> </sum>
+        <sum> <property> bridge/vi-wing-fps </property> <property> velocities/vt-fps </property> </sum>
+      </product>
+    </function>
+"""
+
+_WING_LAGS = """
+      <lag_filter name="aero/theta-downwash-wing-delayed-rad">
+        <input> bridge/theta-downwash-wing-rad </input> <c1> 10.0 </c1>
+      </lag_filter>
+      <lag_filter name="aero/phi-downwash-wing-delayed-rad">
+        <input> bridge/phi-downwash-wing-rad </input> <c1> 10.0 </c1>
+      </lag_filter>
+"""
+
+
+def _in_function(xml: str, name: str, old: str, new: str) -> str:
+    """Replace ``old`` by ``new`` inside the <function name="name"> block only; it must occur there."""
+    m = re.search(rf'<function name="{re.escape(name)}">.*?</function>', xml, re.S)
+    if not m or old not in m.group(0):
+        raise AircraftError(f"the installed {STOCK}'s {name} does not read {old}; jsbsim changed its model")
+    return xml[: m.start()] + m.group(0).replace(old, new) + xml[m.end() :]
+
+
+def _wing_channel(xml: str) -> str:
+    """The wing's downwash from its own bridge properties: lag filters, angle, projection and dynamic pressure."""
+    xml = _replace_once(xml, r'(<channel name="downwash-delay">)', r"\1" + _WING_LAGS.replace("\\", "\\\\"),
+                        "downwash-delay channel")  # fmt: skip
+    xml = _replace_once(xml, r'(\s*<function name="aero/raw-alpha-dw-iw-rad">)', _WING_FUNCTIONS + r"\1",
+                        "aero/raw-alpha-dw-iw-rad")  # fmt: skip
+    xml = _in_function(xml, "aero/raw-alpha-dw-iw-rad", "aero/alpha-downwash-rad", "aero/alpha-downwash-wing-rad")
+    for delayed in ("theta", "phi"):
+        xml = _in_function(xml, "aero/downwash-window-wing", f"aero/{delayed}-downwash-delayed-rad",
+                           f"aero/{delayed}-downwash-wing-delayed-rad")  # fmt: skip
+    for axis in ("Lc_La_wing_dw", "Lc_D0_wing", "Lc_Di_wing", "Dc_La_wing_dw", "Dc_D0_wing", "Dc_Di_wing"):
+        name = f"aero/force/{axis}"
+        xml = _in_function(xml, name, "aero/downwash-qbar-psf", "aero/downwash-qbar-wing-psf")
+        xml = _in_function(xml, name, "aero/alpha-dw-diff-rad", "aero/alpha-dw-diff-wing-rad")
+    return xml
+
+
 def derive(root: Path, fixed_rpm: bool = False) -> Path:
     """Write the derived aircraft under root/aircraft/ah1s_inflow; return root (for FGFDMExec(root))."""
     src = stock_dir()
@@ -168,6 +222,7 @@ def derive(root: Path, fixed_rpm: bool = False) -> Path:
     if QBAR_INPUT[1] not in block:
         raise AircraftError(f"aero/downwash-qbar-psf of the installed {STOCK} does not read {QBAR_INPUT[0]}")
     xml = xml[: qbar.start()] + block + xml[qbar.end() :]
+    xml = _wing_channel(xml)
     geom = rotor_geometry(src)
     xml = _replace_once(xml, r"(\s*)<propulsion>", "\n" + _external_reactions(geom.htail_in) + r"\1<propulsion>",
                         "<propulsion> section")  # fmt: skip

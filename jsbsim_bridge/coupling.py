@@ -9,9 +9,10 @@ What drives what:
 * FMU inputs: rotor speed, density, the air's velocity at the hub (hub axes), FGRotor's thrust, and its hub moments
   from flapping with hinge offset, M = ½ e N_b Ω² M_β (b1s, a1s) ([SH79] eq. 43 as FGRotor::body_moments): in
   steady flapping the disk's aerodynamic moments equal the moments the hub passes on.
-* The ah1s has one downwash channel for the wing and the horizontal tail: θ_dw, φ_dw and the dynamic-pressure speed
-  from the FMU's induced velocity at the horizontal tail (``units.downwash_angles``), in place of FGRotor's uniform
-  v_i.  The wing and fin probes are logged.
+* The downwash angles θ_dw, φ_dw and the dynamic-pressure speed of the horizontal tail (the ah1s's downwash
+  channel) and of the wing (a second channel of the derived aircraft, ``aircraft.py``) from the FMU's induced
+  velocity at each (``units.downwash_angles``), in place of FGRotor's uniform v_i.  The ah1s's vertical tail has
+  no downwash input: the fin probe is logged.
 * ``mode="identity"`` writes FGRotor's own downwash instead (the stock aircraft, one frame late): the check that the
   coupling itself changes nothing.
 """
@@ -166,6 +167,8 @@ class Nodes:
         self.fg = {k: node(f"propulsion/engine/{k}") for k in ("theta-downwash-rad", "phi-downwash-rad", "vi-fps",
                                                                  "induced-inflow-ratio")}  # fmt: skip
         self.out = {k: node(f"bridge/{k}") for k in ("theta-downwash-rad", "phi-downwash-rad", "vi-fps")}
+        self.wing = {k: node(f"bridge/{k}") for k in ("theta-downwash-wing-rad", "phi-downwash-wing-rad",
+                                                       "vi-wing-fps")}  # fmt: skip
 
 
 class Coupling:
@@ -224,19 +227,20 @@ class Coupling:
 
     def _write(self) -> None:
         n = self.nodes
-        if self.mode == "identity" or self.fmu is None:
-            for k in n.out:
-                n.out[k].set_double_value(n.fg[k].get_double_value())
+        if self.mode == "identity" or self.fmu is None:  # FGRotor's one downwash, for the tail and the wing
+            for (k, node), w in zip(n.out.items(), n.wing.values(), strict=True):
+                v = n.fg[k].get_double_value()
+                node.set_double_value(v)
+                w.set_double_value(v)
             return
         uvw = [x.get_double_value() for x in n.uvw]
         pqr = [x.get_double_value() for x in n.pqr]
-        air = air_velocity_at_point_body(uvw, pqr, self.r_body["htail"])
-        induced = hub_to_body(self.frame_hub, self.last["htail"])
-        theta, phi, speed = downwash_angles(air, induced)
-        n.out["theta-downwash-rad"].set_double_value(theta)
-        n.out["phi-downwash-rad"].set_double_value(phi)
-        # aero/downwash-qbar-psf = ½ρ(v_i + V_t)²: v_i such that v_i + V_t is the local speed at the tail
-        n.out["vi-fps"].set_double_value(speed / FT_M - n.vt.get_double_value())
-        for k in n.out:
-            if not math.isfinite(n.out[k].get_double_value()):
-                raise BridgeError(f"bridge/{k} is not finite at this frame")
+        vt = n.vt.get_double_value()
+        for probe, nodes in (("htail", n.out), ("wing", n.wing)):
+            air = air_velocity_at_point_body(uvw, pqr, self.r_body[probe])
+            theta, phi, speed = downwash_angles(air, hub_to_body(self.frame_hub, self.last[probe]))
+            # aero/downwash-qbar-psf = ½ρ(v_i + V_t)²: v_i such that v_i + V_t is the local speed at the surface
+            for node, v in zip(nodes.values(), (theta, phi, speed / FT_M - vt), strict=True):
+                if not math.isfinite(v):
+                    raise BridgeError(f"the {probe} downwash is not finite at this frame")
+                node.set_double_value(v)

@@ -9,7 +9,10 @@ from jsbsim_bridge.aircraft import BRIDGE_PROPERTIES, DERIVED, STOCK, derive, ro
 DT = 1.0 / 120.0
 IDENTITY = (("propulsion/engine/theta-downwash-rad", "bridge/theta-downwash-rad"),
             ("propulsion/engine/phi-downwash-rad", "bridge/phi-downwash-rad"),
-            ("propulsion/engine/vi-fps", "bridge/vi-fps"))  # fmt: skip
+            ("propulsion/engine/vi-fps", "bridge/vi-fps"),
+            ("propulsion/engine/theta-downwash-rad", "bridge/theta-downwash-wing-rad"),
+            ("propulsion/engine/phi-downwash-rad", "bridge/phi-downwash-wing-rad"),
+            ("propulsion/engine/vi-fps", "bridge/vi-wing-fps"))  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +83,7 @@ def _fly(fdm, seconds, feed=None):
 def test_identity_coupling_reproduces_the_stock_aircraft(roots):
     """5 s of free flight from 100 ft/s (untrimmed: the stock aircraft pitches down by 0.9 rad and sinks 330 ft).
 
-    FGRotor's own downwash is fed back one frame late (the bridge's stated delay).  Measured: 0.46 ft, 1.6e-3 rad
+    FGRotor's own downwash is fed back one frame late (the bridge's stated delay).  Measured: 0.46 ft, 3.2e-4 rad
     (pitch), 1.8e-3 rad (roll), 0.2 ft/s.  Bounds about twice that: 1 ft, 0.004 rad, 0.5 ft/s.  The same run with
     the downwash angle offset by 0.5 rad moves the trajectory by 3.6 ft and 0.037 rad (the test below), so this
     one can fail."""
@@ -101,9 +104,10 @@ def test_injected_downwash_changes_the_flight(roots):
     stock = _fly(_fdm(STOCK), 5.0)
 
     def offset(fdm):
-        fdm["bridge/theta-downwash-rad"] = fdm["propulsion/engine/theta-downwash-rad"] + 0.5
-        fdm["bridge/phi-downwash-rad"] = fdm["propulsion/engine/phi-downwash-rad"]
-        fdm["bridge/vi-fps"] = fdm["propulsion/engine/vi-fps"]
+        for wing in ("", "-wing"):
+            fdm[f"bridge/theta-downwash{wing}-rad"] = fdm["propulsion/engine/theta-downwash-rad"] + 0.5
+            fdm[f"bridge/phi-downwash{wing}-rad"] = fdm["propulsion/engine/phi-downwash-rad"]
+        fdm["bridge/vi-fps"] = fdm["bridge/vi-wing-fps"] = fdm["propulsion/engine/vi-fps"]
 
     changed = _fly(_fdm(DERIVED, roots[False]), 5.0, offset)
     assert abs(changed[0] - stock[0]) > 2.0 and abs(changed[1] - stock[1]) > 0.02
@@ -147,3 +151,39 @@ def test_injected_wake_changes_the_tail_moment_as_the_tables_predict(roots, thet
     predicted = -qbar * fdm["metrics/Sh-sqft"] * fdm["metrics/lh-ft"] * cl
     assert fdm["aero/downwash-qbar-psf"] == pytest.approx(qbar, rel=1e-12)
     assert fdm["aero/moment/Ma_ht_dw"] == pytest.approx(predicted, rel=1e-9, abs=1e-9)
+
+
+def test_the_wing_has_its_own_downwash_channel_as_its_tables_predict(roots):
+    """The wing's downwash (bridge/*-wing-*) drives the wing's lift by its own tables — cos(α_dw − α) q̄_dw,wing S_w
+    CL_wing_dw(α_dw,w + i_w) (aero/force/Lc_La_wing_dw) — and leaves the tail's moment alone."""
+    import numpy as np
+
+    fdm = _fdm(DERIVED, roots[True], speed_fps=20.0)
+    g = rotor_geometry()
+    fdm["propulsion/engine/x-rpm-dict"] = g.nominal_rpm * g.gear_ratio
+    for k, v in (("theta-downwash-rad", 0.05), ("vi-fps", 30.0), ("theta-downwash-wing-rad", 0.3),
+                 ("vi-wing-fps", 50.0)):  # fmt: skip
+        fdm[f"bridge/{k}"] = v
+    fdm.suspend_integration()
+    for _ in range(240):
+        fdm.run()
+    fdm.resume_integration()
+    tail_moment = fdm["aero/moment/Ma_ht_dw"]
+    theta_w = fdm["aero/theta-downwash-wing-delayed-rad"]
+    assert theta_w == pytest.approx(0.3, abs=1e-9) and fdm["aero/theta-downwash-delayed-rad"] == pytest.approx(0.05)
+    alpha_dw = -1.570796 - theta_w
+    raw = alpha_dw + fdm["metrics/iw-rad"]
+    xs, ys = _installed_table("aero/coefficient/CLa_wing_dw")
+    cl = np.interp(2 * np.arctan(np.tan(0.5 * raw)), xs, ys) * fdm["aero/downwash-window-wing-value"]
+    cl *= np.cos(fdm["aero/beta-rad"]) ** 2
+    qbar = 0.5 * fdm["atmosphere/rho-slugs_ft3"] * (50.0 + fdm["velocities/vt-fps"]) ** 2
+    predicted = np.cos(alpha_dw - fdm["aero/alpha-rad"]) * qbar * fdm["metrics/Sw-sqft"] * cl
+    assert abs(predicted) > 1.0  # not a trivial zero
+    assert fdm["aero/force/Lc_La_wing_dw"] == pytest.approx(predicted, rel=1e-9)
+    fdm["bridge/theta-downwash-wing-rad"] = -0.2  # the wing's channel moves; the tail's moment does not
+    fdm.suspend_integration()
+    for _ in range(240):
+        fdm.run()
+    fdm.resume_integration()
+    # rel: the tail's own lag filter still converges between the readings, by e^(−20) ≈ 2e-9
+    assert fdm["aero/moment/Ma_ht_dw"] == pytest.approx(tail_moment, rel=1e-7)
