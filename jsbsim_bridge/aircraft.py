@@ -35,9 +35,12 @@ DOWNWASH_INPUTS = {
 QBAR_INPUT = ("propulsion/engine/vi-fps", "bridge/vi-fps")
 #: the wing's own downwash channel (the stock ah1s has one, shared with the horizontal tail)
 WING_INPUTS = ("bridge/theta-downwash-wing-rad", "bridge/phi-downwash-wing-rad", "bridge/vi-wing-fps")
+#: the fin's local flow (the stock ah1s's fin sees the free stream only): sideslip angle and dynamic pressure
+FIN_INPUTS = ("bridge/beta-fin-rad", "bridge/qbar-fin-psf")
 FORCE_PROPERTIES = ("bridge/force-x-lbs", "bridge/force-y-lbs", "bridge/force-z-lbs")
 MOMENT_PROPERTIES = ("bridge/moment-l-lbsft", "bridge/moment-m-lbsft", "bridge/moment-n-lbsft")
-BRIDGE_PROPERTIES = (*DOWNWASH_INPUTS.values(), QBAR_INPUT[1], *WING_INPUTS, *FORCE_PROPERTIES, *MOMENT_PROPERTIES)
+BRIDGE_PROPERTIES = (*DOWNWASH_INPUTS.values(), QBAR_INPUT[1], *WING_INPUTS, *FIN_INPUTS, *FORCE_PROPERTIES,
+                     *MOMENT_PROPERTIES)  # fmt: skip
 
 
 class AircraftError(RuntimeError):
@@ -200,6 +203,19 @@ def _wing_channel(xml: str) -> str:
     return xml
 
 
+def _fin_channel(xml: str) -> str:
+    """The fin's yawing moment from its local flow: a copy of CNb_vt looked up at bridge/beta-fin-rad, and
+    aero/moment/Nb_vt with bridge/qbar-fin-psf in place of the free stream's q̄."""
+    m = re.search(r'<function name="aero/coefficient/CNb_vt">.*?</function>', xml, re.S)
+    if not m or "aero/beta-rad" not in m.group(0):
+        raise AircraftError(f"the installed {STOCK} has no aero/coefficient/CNb_vt of aero/beta-rad")
+    copy = m.group(0).replace('name="aero/coefficient/CNb_vt"', 'name="aero/coefficient/CNb_vt_fin"')
+    copy = copy.replace("aero/beta-rad", "bridge/beta-fin-rad")
+    xml = xml[: m.end()] + "\n    <!-- rotor-inflow bridge: the fin in its local flow -->\n    " + copy + xml[m.end() :]
+    xml = _in_function(xml, "aero/moment/Nb_vt", "aero/coefficient/CNb_vt </", "aero/coefficient/CNb_vt_fin </")
+    return _in_function(xml, "aero/moment/Nb_vt", "aero/qbar-psf", "bridge/qbar-fin-psf")
+
+
 def derive(root: Path, fixed_rpm: bool = False) -> Path:
     """Write the derived aircraft under root/aircraft/ah1s_inflow; return root (for FGFDMExec(root))."""
     src = stock_dir()
@@ -223,6 +239,7 @@ def derive(root: Path, fixed_rpm: bool = False) -> Path:
         raise AircraftError(f"aero/downwash-qbar-psf of the installed {STOCK} does not read {QBAR_INPUT[0]}")
     xml = xml[: qbar.start()] + block + xml[qbar.end() :]
     xml = _wing_channel(xml)
+    xml = _fin_channel(xml)
     geom = rotor_geometry(src)
     xml = _replace_once(xml, r"(\s*)<propulsion>", "\n" + _external_reactions(geom.htail_in) + r"\1<propulsion>",
                         "<propulsion> section")  # fmt: skip

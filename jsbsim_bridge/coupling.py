@@ -11,8 +11,8 @@ What drives what:
   steady flapping the disk's aerodynamic moments equal the moments the hub passes on.
 * The downwash angles θ_dw, φ_dw and the dynamic-pressure speed of the horizontal tail (the ah1s's downwash
   channel) and of the wing (a second channel of the derived aircraft, ``aircraft.py``) from the FMU's induced
-  velocity at each (``units.downwash_angles``), in place of FGRotor's uniform v_i.  The ah1s's vertical tail has
-  no downwash input: the fin probe is logged.
+  velocity at each (``units.downwash_angles``), in place of FGRotor's uniform v_i; and the fin's yawing moment from
+  the sideslip and dynamic pressure of its local flow (a third channel of the derived aircraft).
 * ``mode="identity"`` writes FGRotor's own downwash instead (the stock aircraft, one frame late): the check that the
   coupling itself changes nothing.
 """
@@ -169,6 +169,8 @@ class Nodes:
         self.out = {k: node(f"bridge/{k}") for k in ("theta-downwash-rad", "phi-downwash-rad", "vi-fps")}
         self.wing = {k: node(f"bridge/{k}") for k in ("theta-downwash-wing-rad", "phi-downwash-wing-rad",
                                                        "vi-wing-fps")}  # fmt: skip
+        self.fin = (node("bridge/beta-fin-rad"), node("bridge/qbar-fin-psf"))
+        self.beta, self.qbar, self.rho_slug = node("aero/beta-rad"), node("aero/qbar-psf"), self.rho
 
 
 class Coupling:
@@ -232,6 +234,8 @@ class Coupling:
                 v = n.fg[k].get_double_value()
                 node.set_double_value(v)
                 w.set_double_value(v)
+            n.fin[0].set_double_value(n.beta.get_double_value())  # and the free stream at the fin
+            n.fin[1].set_double_value(n.qbar.get_double_value())
             return
         uvw = [x.get_double_value() for x in n.uvw]
         pqr = [x.get_double_value() for x in n.pqr]
@@ -244,3 +248,13 @@ class Coupling:
                 if not math.isfinite(v):
                     raise BridgeError(f"the {probe} downwash is not finite at this frame")
                 node.set_double_value(v)
+        # the fin: sideslip of the local flow a (the air relative to the fin, induced velocity included) as JSBSim's
+        # β = atan2(v, sqrt(u² + w²)) of the aircraft's velocity −a, and its dynamic pressure ½ρ|a|²
+        a = [x + y for x, y in zip(air_velocity_at_point_body(uvw, pqr, self.r_body["fin"]),
+                                   hub_to_body(self.frame_hub, self.last["fin"]), strict=True)]  # fmt: skip
+        beta = math.atan2(-a[1], math.hypot(a[0], a[2]))
+        qbar = 0.5 * n.rho_slug.get_double_value() * (a[0] ** 2 + a[1] ** 2 + a[2] ** 2) / (FT_M * FT_M)
+        if not (math.isfinite(beta) and math.isfinite(qbar)):
+            raise BridgeError("the fin's local flow is not finite at this frame")
+        n.fin[0].set_double_value(beta)
+        n.fin[1].set_double_value(qbar)

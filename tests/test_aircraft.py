@@ -12,7 +12,8 @@ IDENTITY = (("propulsion/engine/theta-downwash-rad", "bridge/theta-downwash-rad"
             ("propulsion/engine/vi-fps", "bridge/vi-fps"),
             ("propulsion/engine/theta-downwash-rad", "bridge/theta-downwash-wing-rad"),
             ("propulsion/engine/phi-downwash-rad", "bridge/phi-downwash-wing-rad"),
-            ("propulsion/engine/vi-fps", "bridge/vi-wing-fps"))  # fmt: skip
+            ("propulsion/engine/vi-fps", "bridge/vi-wing-fps"),
+            ("aero/beta-rad", "bridge/beta-fin-rad"), ("aero/qbar-psf", "bridge/qbar-fin-psf"))  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -108,6 +109,7 @@ def test_injected_downwash_changes_the_flight(roots):
             fdm[f"bridge/theta-downwash{wing}-rad"] = fdm["propulsion/engine/theta-downwash-rad"] + 0.5
             fdm[f"bridge/phi-downwash{wing}-rad"] = fdm["propulsion/engine/phi-downwash-rad"]
         fdm["bridge/vi-fps"] = fdm["bridge/vi-wing-fps"] = fdm["propulsion/engine/vi-fps"]
+        fdm["bridge/beta-fin-rad"], fdm["bridge/qbar-fin-psf"] = fdm["aero/beta-rad"], fdm["aero/qbar-psf"]
 
     changed = _fly(_fdm(DERIVED, roots[False]), 5.0, offset)
     assert abs(changed[0] - stock[0]) > 2.0 and abs(changed[1] - stock[1]) > 0.02
@@ -187,3 +189,17 @@ def test_the_wing_has_its_own_downwash_channel_as_its_tables_predict(roots):
     fdm.resume_integration()
     # rel: the tail's own lag filter still converges between the readings, by e^(−20) ≈ 2e-9
     assert fdm["aero/moment/Ma_ht_dw"] == pytest.approx(tail_moment, rel=1e-7)
+
+
+def test_the_fin_sees_its_local_flow_as_its_table_predicts(roots):
+    """The fin's yawing moment from the bridge's local sideslip and dynamic pressure: q̄_fin S_v l_v CNb_vt(β_fin)
+    (aero/moment/Nb_vt; CNb_vt read from the installed file), whatever the aircraft's own β."""
+    import numpy as np
+
+    fdm = _fdm(DERIVED, roots[True], speed_fps=60.0)
+    fdm["bridge/beta-fin-rad"], fdm["bridge/qbar-fin-psf"] = 0.3, 12.0
+    fdm.run()
+    xs, ys = _installed_table("aero/coefficient/CNb_vt")
+    predicted = 12.0 * fdm["metrics/Sv-sqft"] * fdm["metrics/lv-ft"] * np.interp(0.3, xs, ys)
+    assert abs(predicted) > 100.0 and abs(fdm["aero/beta-rad"]) < 0.05  # not the aircraft's own sideslip
+    assert fdm["aero/moment/Nb_vt"] == pytest.approx(predicted, rel=1e-12)
