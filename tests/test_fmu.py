@@ -11,6 +11,7 @@ import pytest
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
+from fmu_host import instantiate3
 from rotor_inflow_fmu.build import build_fmu
 from rotor_inflow_fmu.generate import VR, VR_PROBE0, FmuSpec, Probe
 from rotor_inflow_fmu.reference import ReferenceFmu
@@ -36,11 +37,7 @@ def fmus(tmp_path_factory):
 
 
 def _slave(path, name="a"):
-    md = read_model_description(path)
-    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName=name)  # fmt: skip
-    fmu.instantiate()
-    return fmu
+    return instantiate3(path, name)
 
 
 def manoeuvre(t):

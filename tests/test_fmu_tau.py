@@ -7,7 +7,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
-from fmpy.fmi3 import FMU3Slave
+from fmu_host import instantiate3
 from rotor_inflow_fmu.build import build_fmu
 from rotor_inflow_fmu.generate import VR, FmuSpec, Probe, tau_names
 from rotor_inflow_fmu.reference import ReferenceFmu
@@ -28,11 +28,7 @@ def fmus(tmp_path_factory):
 
 
 def _fmu3(path, name="t"):
-    md = read_model_description(path)
-    f = FMU3Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
-                  instanceName=name)  # fmt: skip
-    f.instantiate()
-    return f
+    return instantiate3(path, name)
 
 
 def _run3(path, inputs, tau, steps=100, sense=1.0):

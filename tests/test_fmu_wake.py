@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi3 import FMU3Slave
+from fmpy import extract
+from fmu_host import instantiate3
 from rotor_inflow_fmu.build import build_fmu
 from rotor_inflow_fmu.generate import VR, VR_PROBE0, FmuSpec, Probe
 
@@ -34,10 +34,7 @@ def wake_fmu(tmp_path_factory):
 
 def _trimmed(path, thrust, freestream):
     thrust, freestream = thrust * _K**4, tuple(v * _K for v in freestream)  # same C_T and μ, λ_f as at 7.315 m
-    md = read_model_description(path)
-    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName="w")  # fmt: skip
-    fmu.instantiate()
+    fmu = instantiate3(path, "w")
     fmu.enterInitializationMode(startTime=0.0)
     names = ("rotor_speed", "air_density", "thrust", "freestream_x", "freestream_y", "freestream_z")
     fmu.setFloat64([VR[k] for k in names], [OMEGA, RHO, thrust, *freestream])
@@ -130,7 +127,6 @@ def test_parallel_instances_in_threads_equal_serial_stepping(wake_fmu):
     import threading
 
     _, path = wake_fmu
-    md = read_model_description(path)
     unzipped = extract(path)
     names = ("rotor_speed", "air_density", "thrust", "freestream_x", "freestream_y", "freestream_z")
     out_vrs = [VR[n] for n in ("lambda_0", "mean_inflow", "wake_skew")] + list(range(VR_PROBE0, VR_PROBE0 + 6))
@@ -141,9 +137,7 @@ def test_parallel_instances_in_threads_equal_serial_stepping(wake_fmu):
                            size=(300, 6))  # fmt: skip
 
     def fly(seed, results):
-        fmu = FMU3Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
-                        instanceName=f"i{seed}")  # fmt: skip
-        fmu.instantiate()
+        fmu = instantiate3(path, f"i{seed}", unzipped)
         fmu.enterInitializationMode(startTime=0.0)
         h = history(seed)
         fmu.setFloat64([VR[k] for k in names], list(h[0]))

@@ -5,8 +5,8 @@ refreshes of the mean-inflow row made λ_m = 2.2 with (12, 8); the row is now re
 import math
 
 import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi3 import FMU3Slave
+from fmpy import read_model_description
+from fmu_host import instantiate3
 from rotor_inflow_fmu import generate
 from rotor_inflow_fmu.build import build_fmu
 from rotor_inflow_fmu.generate import VR, FmuSpec
@@ -20,9 +20,7 @@ def _worst_ratio(path):
     h = float(md.coSimulation.fixedInternalStepSize)
     radius = 6.7056
     inp = history(1, CALLS, h, radius)
-    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName="r")  # fmt: skip
-    fmu.instantiate()
+    fmu = instantiate3(path, "r")
     fmu.enterInitializationMode(startTime=0.0)
     vrs = [VR[n] for n in INPUTS]
     fmu.setFloat64(vrs, list(inp[0]))
