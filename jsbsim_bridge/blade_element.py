@@ -100,7 +100,8 @@ def solve(rotor: BladeElementRotor, model: FiniteStateModel | None, op: Operatin
     """Trim (θ_0, θ_1c, θ_1s) to C_T and τ_2^1 = 0 with the inflow at its fixed point; ``model`` None: uniform
     momentum inflow.  Returns the controls, the inflow on the element grid and the converged flow parameters."""
     fmap = FieldMap(model, rotor.points, in_plane=False, downstream=False) if model is not None else None
-    tau_model = model if model is not None else FiniteStateModel(1, None)  # the projection onto τ only
+    moments = FiniteStateModel(1, None)  # states (0,1), (1,2)c | (1,2)s: τ_2^1 are the hub moments' loads
+    tau_model = model if model is not None else moments  # uniform inflow: the projection onto τ only
     n_b, n_psi = rotor.geom.blades, rotor.psi.size
     scale = n_psi / n_b  # each station carries N_b/N_ψ of a blade: dividing the scale by it averages over ψ
 
@@ -140,7 +141,6 @@ def solve(rotor: BladeElementRotor, model: FiniteStateModel | None, op: Operatin
             lam = 0.5 * lam + 0.5 * new  # relaxed: the loads fall as the inflow rises
         raise RuntimeError(f"the inflow did not converge in 400 relaxed iterations (last change {change:.2e})")
 
-    moments = FiniteStateModel(1, None)  # states (0,1), (1,2)c | (1,2)s: τ_2^1 are the hub moments' loads
     i12c, i12s = moments.cos.states.index((1, 2)), moments.sin.states.index((1, 2))
 
     def residual(controls, lam0):

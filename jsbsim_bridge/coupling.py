@@ -105,18 +105,18 @@ class FmuRotor:
         self._call("fmi3SetFloat64", self.fmu.setFloat64, [self.vr["rotation_sense"]], [rotation_sense])
         self.initializing = True
 
-    def preview(self, inputs: dict[str, float]) -> dict[str, float | np.ndarray]:
+    def preview(self, inputs: dict[str, float]) -> dict:
         """In initialisation mode: the FMU's steady state of these inputs (its initial unknowns)."""
         self._call("fmi3SetFloat64", self.fmu.setFloat64, self._in, [inputs[n] for n in FMU_INPUTS])
         return self.outputs()
 
-    def exit_initialization(self, inputs: dict[str, float]) -> dict[str, float | np.ndarray]:
+    def exit_initialization(self, inputs: dict[str, float]) -> dict:
         self._call("fmi3SetFloat64", self.fmu.setFloat64, self._in, [inputs[n] for n in FMU_INPUTS])
         self._call("fmi3ExitInitializationMode", self.fmu.exitInitializationMode)
         self.initializing = False
         return self.outputs()
 
-    def step(self, t: float, dt: float, inputs: dict[str, float]) -> dict[str, float | np.ndarray]:
+    def step(self, t: float, dt: float, inputs: dict[str, float]) -> dict:
         self._call("fmi3SetFloat64", self.fmu.setFloat64, self._in, [inputs[n] for n in FMU_INPUTS])
         try:
             self.fmu.doStep(t, dt)
@@ -170,7 +170,7 @@ class Nodes:
         self.wing = {k: node(f"bridge/{k}") for k in ("theta-downwash-wing-rad", "phi-downwash-wing-rad",
                                                        "vi-wing-fps")}  # fmt: skip
         self.fin = (node("bridge/beta-fin-rad"), node("bridge/qbar-fin-psf"))
-        self.beta, self.qbar, self.rho_slug = node("aero/beta-rad"), node("aero/qbar-psf"), self.rho
+        self.beta, self.qbar = node("aero/beta-rad"), node("aero/qbar-psf")
 
 
 class Coupling:
@@ -183,7 +183,7 @@ class Coupling:
         self.nodes = Nodes(fdm)
         self.frame_hub = frame_of(geom)
         self.r_body = probe_body_m(geom)
-        self.last: dict[str, float | np.ndarray] = {}
+        self.last: dict = {}  # the FMU's outputs (FmuRotor.outputs)
 
     def fmu_inputs(self) -> dict[str, float]:
         """The FMU's inputs from the aircraft's current state, SI (the one conversion, units.py)."""
@@ -220,7 +220,7 @@ class Coupling:
             self.last = self.fmu.exit_initialization(self.fmu_inputs())
         self._write()
 
-    def frame(self, t: float, dt: float) -> dict[str, float | np.ndarray]:
+    def frame(self, t: float, dt: float) -> dict:
         """Step the FMU over the frame and write the aircraft's downwash inputs (before ``fdm.run()``)."""
         if self.fmu is not None:
             self.last = self.fmu.step(t, dt, self.fmu_inputs())
@@ -253,7 +253,7 @@ class Coupling:
         a = [x + y for x, y in zip(air_velocity_at_point_body(uvw, pqr, self.r_body["fin"]),
                                    hub_to_body(self.frame_hub, self.last["fin"]), strict=True)]  # fmt: skip
         beta = math.atan2(-a[1], math.hypot(a[0], a[2]))
-        qbar = 0.5 * n.rho_slug.get_double_value() * (a[0] ** 2 + a[1] ** 2 + a[2] ** 2) / (FT_M * FT_M)
+        qbar = 0.5 * n.rho.get_double_value() * (a[0] ** 2 + a[1] ** 2 + a[2] ** 2) / (FT_M * FT_M)
         if not (math.isfinite(beta) and math.isfinite(qbar)):
             raise BridgeError("the fin's local flow is not finite at this frame")
         n.fin[0].set_double_value(beta)

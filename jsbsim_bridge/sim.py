@@ -25,7 +25,7 @@ from .coupling import PROBES, BridgeError, Coupling, FmuRotor, fmu_spec
 from .rotor_speed import RotorSpeed
 from .scenario import Scenario
 from .trim import trim
-from .units import RPM_RAD_S
+from .units import FT_M, RPM_RAD_S
 
 #: the pilot's controls: the scenario's names → JSBSim's command properties (normalised stick)
 #: The collective goes through the (linear, unclipped) collective trim input: the pilot's fcs/collective-cmd-norm
@@ -279,14 +279,13 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
 
 def _fdm_packet(fdm) -> dict:
     """The aircraft's state for FlightGear's native-FDM packet (SI, radians)."""
-    ft = 0.3048
     return {
         "lon_rad": fdm["position/long-gc-rad"], "lat_rad": fdm["position/lat-gc-rad"],
-        "alt_m": fdm["position/h-sl-ft"] * ft, "agl_m": fdm["position/h-agl-ft"] * ft,
+        "alt_m": fdm["position/h-sl-ft"] * FT_M, "agl_m": fdm["position/h-agl-ft"] * FT_M,
         "phi_rad": fdm["attitude/phi-rad"], "theta_rad": fdm["attitude/theta-rad"], "psi_rad": fdm["attitude/psi-rad"],
         "alpha_rad": fdm["aero/alpha-rad"], "beta_rad": fdm["aero/beta-rad"],
-        "v_north_mps": fdm["velocities/v-north-fps"] * ft, "v_east_mps": fdm["velocities/v-east-fps"] * ft,
-        "v_down_mps": fdm["velocities/v-down-fps"] * ft, "vcas_mps": fdm["velocities/vc-fps"] * ft,
+        "v_north_mps": fdm["velocities/v-north-fps"] * FT_M, "v_east_mps": fdm["velocities/v-east-fps"] * FT_M,
+        "v_down_mps": fdm["velocities/v-down-fps"] * FT_M, "vcas_mps": fdm["velocities/vc-fps"] * FT_M,
         "num_engines": 1, "rpm": [fdm["propulsion/engine/rotor-rpm"]],
     }  # fmt: skip
 

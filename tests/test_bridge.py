@@ -167,6 +167,7 @@ def test_pilot_input_over_udp_offsets_the_controls(tmp_path, fmu_cache):
         tx.close()
     d = _frames(tmp_path)
     # the collective goes through its trim input: the trimmed value plus the stream's offset
+    # abs: one floating-point addition of trim and offset (O(1) values: rounding ~1e-16)
     assert d["cmd_collective"][-1] == pytest.approx(summary["trim"]["controls"]["collective"] + 0.05, abs=1e-12)
 
 

@@ -441,9 +441,9 @@ int model_step(ModelData *m, double dt, char *msg, int len)
 
 
 /* the MD weight of the blend at a point of hub position (x, y) and eta (outputs.FieldMap.md_weight_at, THEORY 4.5) */
-double md_weight(const ModelData *m, double x, double y, double eta, double sin_chi)
+double md_weight(const ModelData *m, double x, double y, double eta, double sin_chi, double cb, double sb)
 {
-    double cb = cos(m->beta), sb = sin(m->beta), xm = x, ym = m->rotation_sense * y;
+    double xm = x, ym = m->rotation_sense * y;
     double xw = xm * cb + ym * sb, yw = -xm * sb + ym * cb;
     double rho_b2 = xw <= 0.0 ? yw * yw : xw * xw + yw * yw;
     double d_b = fabs(yw) <= 1.0 ? 1.0 + eta * eta : 1.0 + eta * eta + BLEND_OUTBOARD * (yw * yw - 1.0);
@@ -456,7 +456,7 @@ double md_weight(const ModelData *m, double x, double y, double eta, double sin_
 void model_outputs(ModelData *m)
 {
     double hub[N_ALL], y[4 * N_OUT], lam_scale = m->rotor_speed * m->radius;
-    double sin_chi = sin(m->skew), g0[N_C], g1[N_MAX];
+    double sin_chi = sin(m->skew), cb = cos(m->beta), sb = sin(m->beta), g0[N_C], g1[N_MAX];
     int i, j;
     rotate_states(m->alpha, hub, -m->beta);     /* wind frame -> hub frame (model orientation) */
     /* Pitt-Peters coefficients in the rotor's own azimuth, hub-fixed (Model.pitt_peters_inflow) */
@@ -472,7 +472,7 @@ void model_outputs(ModelData *m)
         y[i] = s;
     }
     for (i = 0; i < N_OUT; i++) {
-        double wmd = md_weight(m, T_OUT_X[i], T_OUT_Y[i], T_OUT_ETA[i], sin_chi);
+        double wmd = md_weight(m, T_OUT_X[i], T_OUT_Y[i], T_OUT_ETA[i], sin_chi, cb, sb);
         double lam = y[i] + wmd * (y[N_OUT + i] - y[i]);
         if (i < N_GRID) m->disk_w[i] = lam * lam_scale;
         else {

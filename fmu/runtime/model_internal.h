@@ -20,8 +20,9 @@ void influence(const SetTables *t, double x, double *L, int derivative);
 void matvec(int n, const double *a, const double *x, double *y);
 /* the same field seen from an azimuth origin moved by delta (psi' = psi + delta) */
 void rotate_states(const double *in, double *out, double delta);
-/* the MD weight of the blend at a hub point (x, y) with spheroidal eta (THEORY 4.5) */
-double md_weight(const ModelData *m, double x, double y, double eta, double sin_chi);
+/* the MD weight of the blend at a hub point (x, y) with spheroidal eta (THEORY 4.5); cb, sb: cos and sin of the
+ * wind azimuth m->beta, computed once per output evaluation by the caller */
+double md_weight(const ModelData *m, double x, double y, double eta, double sin_chi, double cb, double sb);
 
 /* wake.c: the wake probes below the disk (rotor_inflow_fmu.wake_tables) */
 void wake_push(ModelData *m);

@@ -134,7 +134,7 @@ void wake_outputs(ModelData *m, const double *hub, double scale)
             for (s = 0; s < N_ALL; s++) acc += r[s] * lam_now[s];
             yd[k] = acc;
         }
-        wd = md_weight(m, T_WD_X[p], T_WD_Y[p], T_WD_ETA[p], sin_chi);
+        wd = md_weight(m, T_WD_X[p], T_WD_Y[p], T_WD_ETA[p], sin_chi, cos(m->beta), sin(m->beta));
         v[0] -= yd[2];
         v[1] -= yd[3];
         v[2] -= yd[0] + wd * (yd[1] - yd[0]);
