@@ -151,6 +151,14 @@ def probe_slots(spec: FmuSpec) -> tuple[list[int], list[int]]:
     return ([i for i, p in enumerate(spec.probes) if p.z <= 0], [i for i, p in enumerate(spec.probes) if p.z > 0])
 
 
+def _csr(prefix: str, mat: np.ndarray) -> dict[str, np.ndarray]:
+    """A matrix's exact nonzeros in compressed sparse rows: PREFIX_ROW (n + 1 offsets), PREFIX_COL, PREFIX_VAL.
+    The products skip exact zeros only, so they equal the dense ones but for the summation order."""
+    rows, cols = np.nonzero(mat)
+    ptr = np.searchsorted(rows, np.arange(mat.shape[0] + 1)).astype(np.int32)
+    return {f"{prefix}_ROW": ptr, f"{prefix}_COL": cols.astype(np.int32), f"{prefix}_VAL": mat[rows, cols]}
+
+
 @functools.lru_cache(maxsize=4)
 def tables(spec: FmuSpec) -> dict[str, np.ndarray]:
     """The generated tables (cached per spec: the wake tables take ~20 ms per tabulated point; do not mutate)."""
@@ -163,6 +171,8 @@ def tables(spec: FmuSpec) -> dict[str, np.ndarray]:
         t[f"T_D_{suffix}"] = s.D.ravel()
         t[f"T_MNH_{suffix}"] = s.M_NH.ravel()
         t[f"T_MNHINV_{suffix}"] = s.M_NH_inv.ravel()
+        for name, mat in (("D", s.D), ("MNH", s.M_NH), ("MNHINV", s.M_NH_inv)):
+            t.update(_csr(f"T_{name}_{suffix}", mat))  # sparse (6-10 % filled): the per-step products
         t[f"T_S_{suffix}"] = s.S
         t[f"T_P1_{suffix}"] = s.p1.ravel().astype(np.int8)
         t[f"T_P2_{suffix}"] = s.p2.ravel().astype(np.int8)

@@ -168,8 +168,11 @@ class FixedStepCore:
             d_tau = sset.D @ tau
             w1, _ = lapack.dgetrs(lu, piv, base + (GAMMA_SDIRK * h) * d_tau)
             f1 = d_tau - dv @ w1  # M_NH α*(stage 1) = D(τ − V W1)
-            w2, _ = lapack.dgetrs(lu, piv, base + ((1.0 - GAMMA_SDIRK) * h) * f1 + (GAMMA_SDIRK * h) * d_tau)
-            new_alpha.append(sset.M_NH_inv @ (L @ w2))
+            rhs2 = base + ((1.0 - GAMMA_SDIRK) * h) * f1 + (GAMMA_SDIRK * h) * d_tau
+            w2, _ = lapack.dgetrs(lu, piv, rhs2)
+            # M_NH α_new = L W2 = rhs2 − γh D V W2 (the stage equation): D is 6 % filled, so the C runtime
+            # forms this product sparse, without a dense L·W2
+            new_alpha.append(sset.M_NH_inv @ (rhs2 - (GAMMA_SDIRK * h) * (dv @ w2)))
             if k == 0:
                 L_mid = L
         row, drow, row_x = st.consistency_row, st.consistency_drow, st.consistency_x

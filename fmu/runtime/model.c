@@ -10,9 +10,15 @@ void set_tables(int k, SetTables *t)
     if (k == 0) {
         t->n = N_C; t->gamma = T_GAMMA_C; t->d = T_D_C; t->mnh = T_MNH_C; t->mnh_inv = T_MNHINV_C; t->s = T_S_C;
         t->p1 = T_P1_C; t->p2 = T_P2_C; t->sign = T_SIGN_C; t->i01 = I01;
+        t->d_sp = (Sparse){T_D_C_ROW, T_D_C_COL, T_D_C_VAL};
+        t->mnh_sp = (Sparse){T_MNH_C_ROW, T_MNH_C_COL, T_MNH_C_VAL};
+        t->mnh_inv_sp = (Sparse){T_MNHINV_C_ROW, T_MNHINV_C_COL, T_MNHINV_C_VAL};
     } else {
         t->n = N_S; t->gamma = T_GAMMA_S; t->d = T_D_S; t->mnh = T_MNH_S; t->mnh_inv = T_MNHINV_S; t->s = T_S_S;
         t->p1 = T_P1_S; t->p2 = T_P2_S; t->sign = T_SIGN_S; t->i01 = -1;
+        t->d_sp = (Sparse){T_D_S_ROW, T_D_S_COL, T_D_S_VAL};
+        t->mnh_sp = (Sparse){T_MNH_S_ROW, T_MNH_S_COL, T_MNH_S_VAL};
+        t->mnh_inv_sp = (Sparse){T_MNHINV_S_ROW, T_MNHINV_S_COL, T_MNHINV_S_VAL};
     }
 }
 
@@ -64,33 +70,94 @@ void influence(const SetTables *t, double x, double *L, int derivative)
     for (i = 0; i < n2; i++) L[i] = (xp[t->p1[i]] + (double)t->sign[i] * xp[t->p2[i]]) * t->gamma[i];
 }
 
+/* the dot product of a row and a vector with four partial sums (the triangular solves' inner loops: one serial
+ * sum would wait on the latency of every addition) */
+static double dot4(int n, const double *a, const double *x)
+{
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int j = 0;
+    for (; j + 4 <= n; j += 4) {
+        s0 += a[j] * x[j];
+        s1 += a[j + 1] * x[j + 1];
+        s2 += a[j + 2] * x[j + 2];
+        s3 += a[j + 3] * x[j + 3];
+    }
+    for (; j < n; j++) s0 += a[j] * x[j];
+    return (s0 + s1) + (s2 + s3);
+}
+
 void matvec(int n, const double *a, const double *x, double *y)
 {
-    int i, j;
+    int i;
+    for (i = 0; i < n; i++) y[i] = dot4(n, a + (size_t)i * n, x);
+}
+
+void spmv(int n, const Sparse *a, const double *x, double *y)
+{
+    int i, k;
     for (i = 0; i < n; i++) {
         double s = 0.0;
-        for (j = 0; j < n; j++) s += a[i * n + j] * x[j];
+        for (k = a->row[i]; k < a->row[i + 1]; k++) s += a->val[k] * x[a->col[k]];
         y[i] = s;
     }
 }
 
-/* LU with partial pivoting, row major, in place; returns 0 or the 1-based index of a zero pivot */
+/* LU with partial pivoting, row major, in place; returns 0 or the 1-based index of a zero pivot.
+ * Right-looking in panels of LU_NB columns: the trailing rows get the panel's LU_NB rank-1 updates in one pass
+ * (each element is loaded and stored once per panel instead of once per column), applied one after the other,
+ * so every element sees the same operations in the same order as the unblocked algorithm: the factors are the
+ * same to the bit.  The trailing pass is what memory bandwidth limited (n = 74 fills the L1 cache). */
+#define LU_NB 4
 static int lu_factor(int n, double *a, int *piv)
 {
-    int i, j, k;
-    for (k = 0; k < n; k++) {
-        int p = k;
-        double best = fabs(a[k * n + k]);
-        for (i = k + 1; i < n; i++) if (fabs(a[i * n + k]) > best) { best = fabs(a[i * n + k]); p = i; }
-        piv[k] = p;
-        if (best == 0.0) return k + 1;
-        if (p != k) for (j = 0; j < n; j++) { double tmp = a[k * n + j]; a[k * n + j] = a[p * n + j]; a[p * n + j] = tmp; }
-        for (i = k + 1; i < n; i++) {
-            double *restrict ri = a + i * n;           /* rows i and k never overlap (i > k) */
-            const double *restrict rk = a + k * n;
-            double l = ri[k] / rk[k];
-            ri[k] = l;
-            for (j = k + 1; j < n; j++) ri[j] -= l * rk[j];
+    int kb, i, j, k;
+    for (kb = 0; kb < n; kb += LU_NB) {
+        int ke = kb + LU_NB < n ? kb + LU_NB : n;
+        for (k = kb; k < ke; k++) {   /* the panel: columns kb..ke-1 of rows k..n-1 */
+            int p = k;
+            double best = fabs(a[k * n + k]);
+            for (i = k + 1; i < n; i++) if (fabs(a[i * n + k]) > best) { best = fabs(a[i * n + k]); p = i; }
+            piv[k] = p;
+            if (best == 0.0) return k + 1;
+            if (p != k) for (j = 0; j < n; j++) { double tmp = a[k * n + j]; a[k * n + j] = a[p * n + j]; a[p * n + j] = tmp; }
+            for (i = k + 1; i < n; i++) {
+                double *restrict ri = a + i * n;           /* rows i and k never overlap (i > k) */
+                const double *restrict rk = a + k * n;
+                double l = ri[k] / rk[k];
+                ri[k] = l;
+                for (j = k + 1; j < ke; j++) ri[j] -= l * rk[j];
+            }
+        }
+        /* columns ke..n-1 have seen none of the panel's updates yet (so the row swaps above moved them
+         * consistently): the panel's rows first (U12, in order), then the trailing rows */
+        for (i = kb + 1; i < ke; i++) {
+            double *restrict ri = a + i * n;
+            for (k = kb; k < i; k++) {
+                const double *restrict rk = a + k * n;
+                double l = ri[k];
+                for (j = ke; j < n; j++) ri[j] -= l * rk[j];
+            }
+        }
+        for (i = ke; i < n; i++) {
+            double *restrict ri = a + i * n;
+            if (ke - kb == 4) {
+                const double *restrict r0 = a + kb * n, *restrict r1 = r0 + n, *restrict r2 = r1 + n, *restrict r3 = r2 + n;
+                double l0 = ri[kb], l1 = ri[kb + 1], l2 = ri[kb + 2], l3 = ri[kb + 3];
+                for (j = ke; j < n; j++) {
+                    double x = ri[j];
+                    x -= l0 * r0[j];
+                    x -= l1 * r1[j];
+                    x -= l2 * r2[j];
+                    x -= l3 * r3[j];
+                    ri[j] = x;
+                }
+            } else {
+                for (k = kb; k < ke; k++) {
+                    const double *restrict rk = a + k * n;
+                    double l = ri[k];
+                    for (j = ke; j < n; j++) ri[j] -= l * rk[j];
+                }
+            }
         }
     }
     return 0;
@@ -98,13 +165,10 @@ static int lu_factor(int n, double *a, int *piv)
 
 static void lu_solve(int n, const double *lu, const int *piv, double *b)
 {
-    int i, j;
+    int i;
     for (i = 0; i < n; i++) if (piv[i] != i) { double t = b[i]; b[i] = b[piv[i]]; b[piv[i]] = t; }
-    for (i = 0; i < n; i++) for (j = 0; j < i; j++) b[i] -= lu[i * n + j] * b[j];
-    for (i = n - 1; i >= 0; i--) {
-        for (j = i + 1; j < n; j++) b[i] -= lu[i * n + j] * b[j];
-        b[i] /= lu[i * n + i];
-    }
+    for (i = 0; i < n; i++) b[i] -= dot4(i, lu + i * n, b);
+    for (i = n - 1; i >= 0; i--) b[i] = (b[i] - dot4(n - 1 - i, lu + i * n + i + 1, b + i + 1)) / lu[i * n + i];
 }
 
 /* solve A^T y = b from the LU of A */
@@ -320,8 +384,9 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
 {
     double lam_mid, new_lambda;
     static const double gam = GAMMA_SDIRK;
-    double L[N_MAX * N_MAX], S[N_MAX * N_MAX], dv[N_MAX * N_MAX], Lmid[N_C * N_C];
-    double v[N_MAX], base[N_MAX], dtau[N_MAX], w1[N_MAX], f1[N_MAX], w2[N_MAX], lw[N_MAX], next[N_ALL];
+    double Lbuf[2][N_MAX * N_MAX], S[N_MAX * N_MAX], *Lmid = Lbuf[0];
+    double v[N_MAX], base[N_MAX], dtau[N_MAX], w1[N_MAX], f1[N_MAX], w2[N_MAX], r2[N_MAX], vw[N_MAX], lw[N_MAX];
+    double next[N_ALL], gh;
     int piv[N_MAX], k, i, j, info;
     Flow f;
     if (!m->has_prev || m->h_prev <= 0.0) lam_mid = m->lambda_m;
@@ -331,8 +396,10 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         snprintf(msg, len, "the mass flow overflows (mu = %g, lambda_f = %g)", mu, lf);
         return -1;
     }
+    gh = gam * h;
     for (k = 0; k < 2; k++) {
         SetTables t;
+        double *L = Lbuf[k];
         int n;
         set_tables(k, &t);
         n = t.n;
@@ -340,21 +407,30 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         influence(&t, f.x, L, 0);
         if (N_WAKE > 0) memcpy(k == 0 ? m->l_cache_c : m->l_cache_s, L, sizeof(double) * n * n);
         for (i = 0; i < n; i++) v[i] = i == t.i01 ? f.v_t : f.v_m;
-        for (i = 0; i < n; i++) for (j = 0; j < n; j++) dv[i * n + j] = t.d[i * n + j] * v[j];
-        for (i = 0; i < n * n; i++) S[i] = L[i] + (gam * h) * dv[i];
+        /* the stage matrix L + gamma h D V, D sparse */
+        memcpy(S, L, sizeof(double) * n * n);
+        for (i = 0; i < n; i++)
+            for (j = t.d_sp.row[i]; j < t.d_sp.row[i + 1]; j++) {
+                int c = t.d_sp.col[j];
+                S[i * n + c] += gh * (t.d_sp.val[j] * v[c]);
+            }
         info = lu_factor(n, S, piv);
         if (info) { snprintf(msg, len, "stage matrix of set %d is singular (pivot %d)", k, info); return -1; }
-        matvec(n, t.mnh, m->alpha + k * N_C, base);
-        matvec(n, t.d, tau + k * N_C, dtau);
-        for (i = 0; i < n; i++) w1[i] = base[i] + (gam * h) * dtau[i];
+        spmv(n, &t.mnh_sp, m->alpha + k * N_C, base);
+        spmv(n, &t.d_sp, tau + k * N_C, dtau);
+        for (i = 0; i < n; i++) w1[i] = base[i] + gh * dtau[i];
         lu_solve(n, S, piv, w1);
-        matvec(n, dv, w1, f1);
-        for (i = 0; i < n; i++) f1[i] = dtau[i] - f1[i];
-        for (i = 0; i < n; i++) w2[i] = base[i] + ((1.0 - gam) * h) * f1[i] + (gam * h) * dtau[i];
+        for (i = 0; i < n; i++) vw[i] = v[i] * w1[i];
+        spmv(n, &t.d_sp, vw, f1);
+        for (i = 0; i < n; i++) f1[i] = dtau[i] - f1[i];   /* M_NH alpha* of stage 1 = D (tau - V W1) */
+        for (i = 0; i < n; i++) r2[i] = base[i] + ((1.0 - gam) * h) * f1[i] + gh * dtau[i];
+        memcpy(w2, r2, sizeof(double) * n);
         lu_solve(n, S, piv, w2);
-        matvec(n, L, w2, lw);
-        matvec(n, t.mnh_inv, lw, next + k * N_C);
-        if (k == 0) memcpy(Lmid, L, sizeof(double) * N_C * N_C);
+        /* M_NH alpha_new = L W2 = r2 - gamma h D V W2 (the stage equation; D sparse, no dense product) */
+        for (i = 0; i < n; i++) vw[i] = v[i] * w2[i];
+        spmv(n, &t.d_sp, vw, lw);
+        for (i = 0; i < n; i++) lw[i] = r2[i] - gh * lw[i];
+        spmv(n, &t.mnh_inv_sp, lw, next + k * N_C);
     }
     /* lambda_m = G [L_oo(X)^-1 (M_NH alpha_c)_odd]_(0,1) at the new state's own skew (FiniteStateModel.mean_inflow,
      * FixedStepCore._mean_inflow): the row q = e0^T L_oo^-1 and dq/dX are refreshed every CONSISTENCY_REFRESH
@@ -455,9 +531,9 @@ double md_weight(const ModelData *m, double x, double y, double eta, double sin_
 
 void model_outputs(ModelData *m)
 {
-    double hub[N_ALL], y[4 * N_OUT], lam_scale = m->rotor_speed * m->radius;
+    double hub[N_ALL], lam_scale = m->rotor_speed * m->radius;
     double sin_chi = sin(m->skew), cb = cos(m->beta), sb = sin(m->beta), g0[N_C], g1[N_MAX];
-    int i, j;
+    int i;
     rotate_states(m->alpha, hub, -m->beta);     /* wind frame -> hub frame (model orientation) */
     /* Pitt-Peters coefficients in the rotor's own azimuth, hub-fixed (Model.pitt_peters_inflow) */
     matvec(N_C, T_MNH_C, hub, g0);
@@ -466,19 +542,17 @@ void model_outputs(ModelData *m)
     if (N_S > 0 && I12S >= 0) { matvec(N_S, T_MNH_S, hub + N_C, g1); m->lambda_1s = sqrt(7.5) * g1[I12S]; }
     else m->lambda_1s = 0.0;
     if (m->rotation_sense < 0) for (i = 0; i < N_S; i++) hub[N_C + i] = -hub[N_C + i];  /* mirror y */
-    for (i = 0; i < 4 * N_OUT; i++) {
-        double s = 0.0;
-        for (j = 0; j < N_ALL; j++) s += T_MAP[i * N_ALL + j] * hub[j];
-        y[i] = s;
-    }
+    /* rows of T_MAP: NH w, MD w, u, v (N_OUT each); only the rows an output uses are formed: the disk grid's MD
+     * weight is 0 (eta = 0) and its in-plane rows are not outputs */
     for (i = 0; i < N_OUT; i++) {
         double wmd = md_weight(m, T_OUT_X[i], T_OUT_Y[i], T_OUT_ETA[i], sin_chi, cb, sb);
-        double lam = y[i] + wmd * (y[N_OUT + i] - y[i]);
+        double lam = dot4(N_ALL, T_MAP + (size_t)i * N_ALL, hub);
+        if (wmd != 0.0) lam += wmd * (dot4(N_ALL, T_MAP + (size_t)(N_OUT + i) * N_ALL, hub) - lam);
         if (i < N_GRID) m->disk_w[i] = lam * lam_scale;
         else {
             int p = T_PROBE_SLOT[i - N_GRID];
-            m->probe_uvw[3 * p] = y[2 * N_OUT + i] * lam_scale;
-            m->probe_uvw[3 * p + 1] = y[3 * N_OUT + i] * lam_scale;
+            m->probe_uvw[3 * p] = dot4(N_ALL, T_MAP + (size_t)(2 * N_OUT + i) * N_ALL, hub) * lam_scale;
+            m->probe_uvw[3 * p + 1] = dot4(N_ALL, T_MAP + (size_t)(3 * N_OUT + i) * N_ALL, hub) * lam_scale;
             m->probe_uvw[3 * p + 2] = lam * lam_scale;
         }
     }

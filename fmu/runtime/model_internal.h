@@ -8,9 +8,16 @@
 #define N_MAX (N_C > N_S ? N_C : N_S)
 #define PI 3.14159265358979323846
 
+/* a matrix's exact nonzeros in compressed sparse rows (generate._csr) */
+typedef struct {
+    const int *row, *col;
+    const double *val;
+} Sparse;
+
 typedef struct {
     int n;
     const double *gamma, *d, *mnh, *mnh_inv, *s;
+    Sparse d_sp, mnh_sp, mnh_inv_sp;   /* D, M_NH and M_NH^-1 are 6-10 % filled: the per-step products use these */
     const signed char *p1, *p2, *sign;
     int i01;
 } SetTables;
@@ -18,6 +25,8 @@ typedef struct {
 void set_tables(int k, SetTables *t);
 void influence(const SetTables *t, double x, double *L, int derivative);
 void matvec(int n, const double *a, const double *x, double *y);
+/* y = A x for a sparse A of n rows; x and y must not overlap */
+void spmv(int n, const Sparse *a, const double *x, double *y);
 /* the same field seen from an azimuth origin moved by delta (psi' = psi + delta) */
 void rotate_states(const double *in, double *out, double delta);
 /* the MD weight of the blend at a hub point (x, y) with spheroidal eta (THEORY 4.5); cb, sb: cos and sin of the
