@@ -182,7 +182,9 @@ def tables(spec: FmuSpec) -> dict[str, np.ndarray]:
         [model.sin.states.index((m, n)) if (m, n) in model.sin.states else -1 for m, n in model.cos.states],
         dtype=np.int32,
     )
-    t["T_MAP"] = fmap._stacked.ravel()
+    # the field from M_NH α (FiniteStateModel.alpha_from_nh): for (12, 8) its rounding bound |T M_NH⁻¹||M_NH α|
+    # is 3e3 times the output, against 8e6 through α first (cond(M_NH) ≈ 4e6)
+    t["T_MAP"] = (fmap._stacked @ model.alpha_from_nh()).ravel()
     t["T_OUT_X"] = pts[:, 0]
     t["T_OUT_Y"] = pts[:, 1]
     t["T_OUT_ETA"] = fmap.eta

@@ -46,6 +46,7 @@ class ReferenceFmu:
         self.core = FixedStepCore(self.model, 1.0)  # h is given per step: Ω dt
         self.points = output_points(spec)
         self.fmap = FieldMap(self.model, self.points, downstream=False)
+        self.map_nh = self.fmap._stacked @ self.model.alpha_from_nh()  # the field from M_NH α (generate.tables)
         self.sense = rotation_sense
         self.inputs = dict.fromkeys(INPUTS, 0.0)
         self.inputs.update(rotor_speed=spec.default_rotor_speed, air_density=1.225)
@@ -95,7 +96,7 @@ class ReferenceFmu:
         self.steps, self.wake_clamps = 0, 0
         self.tau_hub = np.concatenate(rotate_states(self.model, *tau, -beta))
         if self.wake_slots:  # a trimmed start: held for all past time
-            self.hist_x = np.tile(self._hub_states(self.core.state.alpha_c, self.core.state.alpha_s), (self.levels, 1))
+            self.hist_x = np.tile(self._hub_states(*self.core.state.nh_states(self.model)), (self.levels, 1))
             self.hist_tau = np.tile(self.tau_hub, (self.levels, 1))
             self.hist_count = self.levels
         self._update_wake()
@@ -106,7 +107,7 @@ class ReferenceFmu:
         if not self.wake_slots:
             return
         st = self.core.state
-        self.wake_uvw = self._wake(self._hub_states(st.alpha_c, st.alpha_s), st.flow)
+        self.wake_uvw = self._wake(self._hub_states(*st.nh_states(self.model)), st.flow)
 
     def _hub_states(self, a_c, a_s) -> np.ndarray:
         c, s = rotate_states(self.model, a_c, a_s, -self.beta)
@@ -118,30 +119,34 @@ class ReferenceFmu:
             mu, lf, beta, tau = self._nondim(self.beta)
             if beta != self.beta:
                 st = self.core.state
-                st.alpha_c, st.alpha_s = rotate_states(self.model, st.alpha_c, st.alpha_s, beta - self.beta)
+                # M_NH α is what the step advances: it is rotated (M_NH is block diagonal per harmonic m, so it
+                # commutes with the rotation), and α follows from it
+                g_c, g_s = rotate_states(self.model, *st.nh_states(self.model), beta - self.beta)
+                st.alpha_c, st.alpha_s = self.model.cos.M_NH_inv @ g_c, self.model.sin.M_NH_inv @ g_s
+                st.nh = (st.alpha_c, st.alpha_s, g_c, g_s)
                 self.beta = beta
             self.core.step(*tau, mu, lf, h=self.inputs["rotor_speed"] * self.spec.step_s)
             self.steps += 1
             self.tau_hub = np.concatenate(rotate_states(self.model, *tau, -self.beta))
             if self.wake_slots and self.steps % self.sample_steps == 0:
                 slot = self.hist_count % self.levels
-                self.hist_x[slot] = self._hub_states(self.core.state.alpha_c, self.core.state.alpha_s)
+                self.hist_x[slot] = self._hub_states(*self.core.state.nh_states(self.model))
                 self.hist_tau[slot] = self.tau_hub
                 self.hist_count += 1
         self._update_wake()
 
     def outputs(self) -> dict[str, np.ndarray | float]:
         st = self.core.state
-        a_c, a_s = rotate_states(self.model, st.alpha_c, st.alpha_s, -self.beta)
-        l0, l1c, l1s = self.model.pitt_peters_inflow(a_c, a_s)
+        g_c, g_s = rotate_states(self.model, *st.nh_states(self.model), -self.beta)  # M_NH α, hub frame
+        l0, l1c, l1s = self.model.pitt_peters_from_nh(g_c, g_s)
         if self.sense < 0:
-            a_s = -a_s  # mirror y back to the hub
+            g_s = -g_s  # mirror y back to the hub
         x, y = self.points[:, 0], self.sense * self.points[:, 1]
         cb, sb = math.cos(self.beta), math.sin(self.beta)
         skew = st.flow.skew_rad
         wmd = self.fmap.md_weight_at(x * cb + y * sb, -x * sb + y * cb, skew)
         n = self.points.shape[0]
-        yv = self.fmap._stacked @ np.concatenate([a_c, a_s])
+        yv = self.map_nh @ np.concatenate([g_c, g_s])
         lam = yv[:n] + wmd * (yv[n : 2 * n] - yv[:n])
         scale = self.inputs["rotor_speed"] * self.spec.radius_m
         probes = np.zeros((len(self.spec.probes), 3))
@@ -156,10 +161,11 @@ class ReferenceFmu:
 
     # ---- wake probes (wake_tables; the C runtime's wake_outputs) ----
     def _adjoint_hub(self, tau_hm: np.ndarray, flow) -> np.ndarray:
-        """Λ = M_NH⁻¹ L(X) V⁻¹ S τ per set in the wind frame, returned in the hub frame (THEORY 5.2)."""
+        """M_NH Λ = L(X) V⁻¹ S τ per set in the wind frame (Λ the adjoint states, THEORY 5.2), returned in the hub
+        frame: the wake tables act on M_NH-products (wake_tables)."""
         m, nc = self.model, self.model.cos.size
         wc, ws = rotate_states(m, tau_hm[:nc], tau_hm[nc:], self.beta)
-        lam = [s_.M_NH_inv @ (s_.influence(flow.X) @ (s_.S * w / s_.v_vector(flow))) if s_.size else w
+        lam = [s_.influence(flow.X) @ (s_.S * w / s_.v_vector(flow)) if s_.size else w
                for s_, w in ((m.cos, wc), (m.sin, ws))]  # fmt: skip
         return self._hub_states(*lam)
 

@@ -83,10 +83,14 @@ def wake_tables(model: FiniteStateModel, points: np.ndarray) -> dict[str, np.nda
     lam = (1.0 - wgt)[:, None] * st[:n] + wgt[:, None] * st[n : 2 * n]
     rows = np.stack([st[2 * n : 3 * n], st[3 * n :], lam], axis=1)  # (n, 3, n_states)
     # order of the points: χ, β, term (b, c), probe → (N_W, n_χ, n_β, 2, 3, n_states)
+    # every row acts on M_NH-products (M_NH α of the history, M_NH Λ of the adjoint loads): the run time never forms
+    # α = M_NH⁻¹(M_NH α), whose rounding cond(M_NH) ≈ 4e6 amplifies (FiniteStateModel.alpha_from_nh)
+    rows = rows @ model.alpha_from_nh()
     out = rows.reshape(chis.size, betas.size, 2, n_w, 3, n_states).transpose(3, 0, 1, 2, 4, 5)
     d = -points
     dmap = FieldMap(model, d, downstream=False)
     return {
-        "T_WAKE_BC": np.ascontiguousarray(out).ravel(), "T_WAKE_D": dmap._stacked.ravel(), "T_WD_X": d[:, 0],
+        "T_WAKE_BC": np.ascontiguousarray(out).ravel(), "T_WAKE_D": (dmap._stacked @ model.alpha_from_nh()).ravel(),
+        "T_WD_X": d[:, 0],
         "T_WD_Y": d[:, 1], "T_WD_ETA": dmap.eta, "T_WAKE_Z": points[:, 2],
     }  # fmt: skip

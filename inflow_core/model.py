@@ -24,6 +24,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from .errors import InflowConfigError, InflowDimensionError
 from .legendre import radial_shape_phi
@@ -147,6 +148,25 @@ class FiniteStateModel:
         self.cos = StateSet(self.truncation, "c")
         self.sin = StateSet(self.truncation, "s")
         self.sets = (self.cos, self.sin)
+        self._share_harmonic_blocks()
+
+    def alpha_from_nh(self) -> np.ndarray:
+        """blockdiag(M_NH⁻¹ cos, M_NH⁻¹ sin): α from M_NH α for the stacked [cos, sin] states.  Output maps that act
+        on α are multiplied by it once, offline, so that outputs are formed from M_NH α (what the stepper
+        carries) without rounding through α: for (12, 8) that is 1e3 times less rounding."""
+        return scipy.linalg.block_diag(self.cos.M_NH_inv, self.sin.M_NH_inv)
+
+    def _share_harmonic_blocks(self) -> None:
+        """M_NH and M_NH⁻¹ are block diagonal per harmonic m, and a sine block equals the cosine block of the same m
+        (THEORY 12): the sine set takes the cosine set's numbers, so that the two agree to the bit (they were built
+        apart and differed by 3e-16, which M_NH⁻¹ turns into 1e-9 with cond(M_NH) ≈ 4e6).  Then M_NH commutes
+        exactly with a rotation of the azimuth origin, which mixes each (m, n) cosine state with its sine pair."""
+        c, s = self.cos, self.sin
+        if s.size == 0:
+            return
+        ic = [c.states.index(st) for st in s.states]
+        for name in ("M_NH", "M_NH_inv"):
+            getattr(s, name)[:, :] = getattr(c, name)[np.ix_(ic, ic)]
 
     # ---------------------------------------------------------------------------------------------------------
     # mass flow and skew
@@ -283,9 +303,13 @@ class FiniteStateModel:
         return tuple(self._steady_states(s, t, flow) for s, t in zip(self.sets, (tau_c, tau_s), strict=True))
 
     def _steady_states(self, sset: StateSet, tau, flow: FlowCoefficients) -> np.ndarray:
-        tau = np.asarray(tau)
-        w = tau / sset.v_vector(flow)  # steady: V W = τ
-        return sset.M_NH_inv @ (sset.influence(flow.X) @ w)
+        return sset.M_NH_inv @ self.steady_nh(sset, tau, flow)
+
+    @staticmethod
+    def steady_nh(sset: StateSet, tau, flow: FlowCoefficients) -> np.ndarray:
+        """M_NH α of the steady state of one set: L W with V W = τ (THEORY 12)."""
+        w = np.asarray(tau) / sset.v_vector(flow)
+        return sset.influence(flow.X) @ w
 
     def steady_rotor(self, tau_c, tau_s, mu: float, lambda_f: float, tol: float = 1e-15, max_iter: int = 200):
         """Steady nonlinear state in rotor mode: λ_m V_T(λ_m) = (2/√3) τ_1^0 (= C_T/2, momentum theory).
@@ -398,8 +422,10 @@ class FiniteStateModel:
         states are not zero on the disk, so α_odd alone is not the Peters–He coefficient once they are present.
         Galerkin coefficients, not area means; λ_m is the momentum mean (THEORY 2.6).
         """
-        gc = self.cos.M_NH @ np.asarray(alpha_c)
-        gs = self.sin.M_NH @ np.asarray(alpha_s)
+        return self.pitt_peters_from_nh(self.cos.M_NH @ np.asarray(alpha_c), self.sin.M_NH @ np.asarray(alpha_s))
+
+    def pitt_peters_from_nh(self, gc, gs) -> tuple[float, float, float]:
+        """``pitt_peters_inflow`` from the products M_NH α per set (what the stepper carries)."""
         c, s = self.cos.states, self.sin.states
         l0 = math.sqrt(3.0) * float(gc[c.index((0, 1))].real)
         l1c = math.sqrt(7.5) * float(gc[c.index((1, 2))].real) if (1, 2) in c else 0.0

@@ -8,8 +8,10 @@ first Magnus idea).  The frozen linear system is advanced by the two-stage, stif
 from Ω·dt = 0.01 to 1.5 and beyond.  Explicit Euler would need Ω·dt·50 V_m < 2 (THEORY 2.7).
 
 Each stage solves, in the W = L⁻¹ M_NH α variables of ``model``, (L + γ h D V) W_i = r_i, so L is never inverted
-and the stage matrix is formed elementwise from Γ; one LU per set and step, two triangular solves.  The new mean
-inflow is λ_m = (2/√3) W_2,(0,1) (THEORY 2.6) and with it the nonlinear mass flow of the next step.
+and the stage matrix is formed elementwise from Γ; one LU per set and step, two triangular solves.  The step
+advances M_NH α (carried in ``CoreState.nh``; α = M_NH⁻¹ of it is derived, never fed back: cond(M_NH) ≈ 4e6 for
+(12, 8)).  The new mean inflow is the odd projection λ_m = (2/√3)[L_oo⁻¹(M_NH α)_odd]_(0,1) at the new state's own
+skew (``model.mean_inflow``, THEORY 2.6), and with it the nonlinear mass flow of the next step.
 
 A fixed point of the step is exactly a steady state of the continuous equations (V W = τ with V, L at that state).
 """
@@ -65,13 +67,28 @@ class CoreState:
     consistency_drow: np.ndarray | None = None
     consistency_x: float = 0.0
     h_prev: float = 0.0  # the previous step's length (the midpoint extrapolation of λ_m scales with h/h_prev)
+    #: (α_c, α_s, M_NH α_c, M_NH α_s): the products the step advances, carried from the step that made them, so
+    #: that a step never goes through M_NH⁻¹ and back (cond(M_NH) ≈ 4e6 for (12, 8) amplified the rounding each
+    #: step).  Valid only while alpha_c and alpha_s are the very arrays it holds: assigning new state arrays
+    #: (never modify them in place) makes ``nh_states`` recompute the products.
+    nh: tuple | None = None
+
+    def nh_states(self, model: FiniteStateModel) -> tuple[np.ndarray, np.ndarray]:
+        """M_NH α per set (THEORY 12): carried when the state came from a step, else computed."""
+        if self.nh is not None and self.nh[0] is self.alpha_c and self.nh[1] is self.alpha_s:
+            return self.nh[2], self.nh[3]
+        return model.cos.M_NH @ self.alpha_c, model.sin.M_NH @ self.alpha_s
 
     def copy(self) -> CoreState:
         row = None if self.consistency_row is None else self.consistency_row.copy()
         drow = None if self.consistency_drow is None else self.consistency_drow.copy()
+        a_c, a_s = self.alpha_c.copy(), self.alpha_s.copy()
+        nh = None
+        if self.nh is not None and self.nh[0] is self.alpha_c and self.nh[1] is self.alpha_s:
+            nh = (a_c, a_s, self.nh[2].copy(), self.nh[3].copy())
         return CoreState(
-            self.alpha_c.copy(), self.alpha_s.copy(), self.lambda_m, self.lambda_m_prev, self.steps,
-            self.clamp_count, self.flow, row, drow, self.consistency_x, self.h_prev,
+            a_c, a_s, self.lambda_m, self.lambda_m_prev, self.steps, self.clamp_count, self.flow, row, drow,
+            self.consistency_x, self.h_prev, nh,
         )  # fmt: skip
 
 
@@ -116,11 +133,12 @@ class FixedStepCore:
         states grow on the time scale K/V.  Importers should initialise here, as a trimmed simulation does.
         """
         if self.mode == "rotor":
-            a_c, a_s, lam, flow = self.model.steady_rotor(tau_c, tau_s, mu, lambda_f)
+            _, _, lam, flow = self.model.steady_rotor(tau_c, tau_s, mu, lambda_f)
         else:
-            a_c, a_s = self.model.steady_linear(tau_c, tau_s, self._linear_flow.skew_rad)
             lam, flow = 0.0, self._linear_flow
-        self.state = CoreState(np.asarray(a_c, float), np.asarray(a_s, float), float(lam), None, 0, 0, flow)
+        g_c, g_s = (self.model.steady_nh(s, t, flow) for s, t in zip(self.model.sets, (tau_c, tau_s), strict=True))
+        a_c, a_s = self.model.cos.M_NH_inv @ g_c, self.model.sin.M_NH_inv @ g_s
+        self.state = CoreState(a_c, a_s, float(lam), None, 0, 0, flow, nh=(a_c, a_s, g_c, g_s))
         return self.state
 
     def flow_for(self, lambda_m: float, mu: float, lambda_f: float) -> FlowCoefficients:
@@ -146,12 +164,14 @@ class FixedStepCore:
         else:  # λ at the midpoint of this step, extrapolated from the last two levels
             lam_mid = st.lambda_m + 0.5 * (h / st.h_prev) * (st.lambda_m - st.lambda_m_prev)
         flow = self.flow_for(lam_mid, mu, lambda_f)
-        new_alpha = []
+        new_alpha, new_nh = [], []
         L_mid = None
+        nh = st.nh_states(self.model)
         for k, (sset, alpha, tau) in enumerate(zip(self.model.sets, (st.alpha_c, st.alpha_s), (tau_c, tau_s),
                                                    strict=True)):  # fmt: skip
             if sset.size == 0:
                 new_alpha.append(alpha)
+                new_nh.append(nh[k])
                 continue
             key = (flow.X, flow.V_T, flow.V_m, h)
             cached = self._cache[k]
@@ -164,7 +184,7 @@ class FixedStepCore:
                 if info != 0:
                     raise InflowConfigError(f"stage matrix of the {sset.kind} set is singular (info={info})")
                 self._cache[k] = (key, (L, dv, lu, piv))
-            base = sset.M_NH @ alpha
+            base = nh[k]  # M_NH α
             d_tau = sset.D @ tau
             w1, _ = lapack.dgetrs(lu, piv, base + (GAMMA_SDIRK * h) * d_tau)
             f1 = d_tau - dv @ w1  # M_NH α*(stage 1) = D(τ − V W1)
@@ -172,7 +192,8 @@ class FixedStepCore:
             w2, _ = lapack.dgetrs(lu, piv, rhs2)
             # M_NH α_new = L W2 = rhs2 − γh D V W2 (the stage equation): D is 6 % filled, so the C runtime
             # forms this product sparse, without a dense L·W2
-            new_alpha.append(sset.M_NH_inv @ (rhs2 - (GAMMA_SDIRK * h) * (dv @ w2)))
+            new_nh.append(rhs2 - (GAMMA_SDIRK * h) * (dv @ w2))
+            new_alpha.append(sset.M_NH_inv @ new_nh[-1])
             if k == 0:
                 L_mid = L
         row, drow, row_x = st.consistency_row, st.consistency_drow, st.consistency_x
@@ -180,7 +201,7 @@ class FixedStepCore:
             if row is None or st.steps % CONSISTENCY_REFRESH == 0 or abs(flow.X - row_x) > CONSISTENCY_MAX_DX:
                 row, drow = self._mean_inflow_rows(L_mid, flow.X)
                 row_x = flow.X
-            g = self.model.cos.M_NH[: self.model.cos.n_odd] @ new_alpha[0]  # (M_NH α_c)_odd
+            g = new_nh[0][: self.model.cos.n_odd]  # (M_NH α_c)_odd
             new_lambda = self._mean_inflow(row, drow, row_x, g, flow, mu, lambda_f)
         else:
             new_lambda = st.lambda_m
@@ -188,7 +209,7 @@ class FixedStepCore:
             raise InflowConfigError("the step produced non-finite states; check the inputs")
         self.state = CoreState(
             new_alpha[0], new_alpha[1], new_lambda, st.lambda_m, st.steps + 1, st.clamp_count + flow.clamped, flow,
-            row, drow, row_x, h,
+            row, drow, row_x, h, (new_alpha[0], new_alpha[1], new_nh[0], new_nh[1]),
         )  # fmt: skip
         return self.state
 

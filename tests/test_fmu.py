@@ -92,17 +92,19 @@ def test_fmpy_validate_reports_no_problem(fmus):
 
 @pytest.mark.parametrize("sense", [1.0, -1.0])
 def test_outputs_equal_the_numpy_oracle_over_a_20_s_manoeuvre(fmus, sense):
-    """(4, 2): <= 1e-12 relative (measured 1e-13): the same operations, only the summation order differs."""
+    """(4, 2): <= 1e-12 relative (measured 6e-15): the same operations, only the summation order differs."""
     spec, path = fmus["small"]
     assert _run_against_reference(spec, path, sense) <= 1e-12
 
 
-def test_full_truncation_agrees_to_its_conditioning(fmus):
-    """(12, 8): cond(M_NH) ≈ 4e6 amplifies the different rounding of LAPACK/BLAS (oracle) and of the C loops: the
-    agreement is 7e-11 measured, so the bound is 3e-10 = cond · ε ≈ 4e6 · 1e-16 with a margin.  The issue's 1e-12
-    is met for the better-conditioned truncations only."""
+def test_full_truncation_equals_the_oracle_over_the_20_s_manoeuvre(fmus):
+    """(12, 8), the whole manoeuvre: measured 9.6e-13 (at the descent step, t = 12.2 s; 4e-13 elsewhere).  Both
+    sides carry M_NH α and form every output from it (never α = M_NH⁻¹(M_NH α) in the loop, which cond(M_NH) ≈ 4e6
+    turned into 9e-11), so what is left is the different rounding of LAPACK's blocked LU and the C loops in the
+    stage solves, cond(L + γhDV)·ε.  The bound 2e-12 leaves a factor 2 for LAPACK's kernels on another CPU model:
+    the stage solves are the one place their operation order differs by machine."""
     spec, path = fmus["full"]
-    assert _run_against_reference(spec, path, duration=6.0) <= 3e-10
+    assert _run_against_reference(spec, path, duration=20.0) <= 2e-12
 
 
 def test_simulate_fmu_hover_is_momentum_theory(fmus):

@@ -239,3 +239,30 @@ def test_variable_step_length():
     with pytest.raises(InflowConfigError, match="step h must be finite and > 0"):
         core.step(*tau, 0.1, 0.01, h=-1.0)
 
+
+
+def test_the_carried_products_follow_the_state_arrays():
+    """The core carries M_NH α beside α (CoreState.nh).  A copy continues bit for bit; assigning new state arrays
+    makes the next step start from them (the products recomputed), as a core given that state fresh does."""
+    core = FixedStepCore(MODEL_SMALL, 0.2)
+    tau_c, tau_s = MODEL_SMALL.tau_from_rotor_coefficients(0.006, 1e-4, -2e-4)
+    core.initialize_steady(tau_c, tau_s, 0.15, -0.01)
+    _run(core, tau_c * 1.2, tau_s, 5, 0.15, -0.01)
+    saved = core.state.copy()
+    a = core.step(tau_c, tau_s, 0.15, -0.01)
+    core.state = saved
+    b = core.step(tau_c, tau_s, 0.15, -0.01)
+    assert np.array_equal(a.alpha_c, b.alpha_c) and np.array_equal(a.alpha_s, b.alpha_s)
+    # replace the state arrays: the carried products no longer belong to them
+    changed = core.state.copy()
+    changed.alpha_c = 2.0 * changed.alpha_c
+    fresh = changed.copy()
+    fresh.nh = None
+    core.state = changed
+    got = core.step(tau_c, tau_s, 0.15, -0.01)
+    core.state = fresh
+    want = core.step(tau_c, tau_s, 0.15, -0.01)
+    assert np.array_equal(got.alpha_c, want.alpha_c) and got.lambda_m == want.lambda_m
+    # and the step really started from the doubled state (not from the products of the old one)
+    core.state = saved.copy()
+    assert not np.allclose(core.step(tau_c, tau_s, 0.15, -0.01).alpha_c, got.alpha_c)

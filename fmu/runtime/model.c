@@ -282,18 +282,18 @@ static double steady_lambda(double tau01, double mu, double lambda_f)
     return sign * (lf >= -2.0 * lam_h ? best_max : best_min);
 }
 
-static void steady_states(const double *tau, const Flow *f, double *alpha)
+static void steady_states(const double *tau, const Flow *f, double *alpha, double *nh)
 {
     int k, i;
-    double L[N_MAX * N_MAX], w[N_MAX], lw[N_MAX];
+    double L[N_MAX * N_MAX], w[N_MAX];
     for (k = 0; k < 2; k++) {
         SetTables t;
         set_tables(k, &t);
         if (t.n == 0) continue;
         influence(&t, f->x, L, 0);
         for (i = 0; i < t.n; i++) w[i] = tau[k * N_C + i] / (i == t.i01 ? f->v_t : f->v_m);
-        matvec(t.n, L, w, lw);
-        matvec(t.n, t.mnh_inv, lw, alpha + k * N_C);
+        matvec(t.n, L, w, nh + k * N_C);
+        spmv(t.n, &t.mnh_inv_sp, nh + k * N_C, alpha + k * N_C);
     }
 }
 
@@ -334,6 +334,7 @@ int model_check_inputs(const ModelData *m, char *msg, int len)
 void model_reset(ModelData *m)
 {
     memset(m->alpha, 0, sizeof(m->alpha));
+    memset(m->nh, 0, sizeof(m->nh));
     m->lambda_m = m->lambda_prev = m->h_prev = 0.0;
     m->has_prev = 0;
     m->have_row = 0;
@@ -365,7 +366,7 @@ int model_initialize(ModelData *m, char *msg, int len)
                  d.lambda_f, d.ct);
         return -1;
     }
-    steady_states(tau, &f, m->alpha);
+    steady_states(tau, &f, m->alpha, m->nh);
     {
         int i;
         for (i = 0; i < N_ALL; i++) if (!isfinite(m->alpha[i])) { snprintf(msg, len, "the steady state is not finite (C_T = %g)", d.ct); return -1; }
@@ -386,7 +387,7 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
     static const double gam = GAMMA_SDIRK;
     double Lbuf[2][N_MAX * N_MAX], S[N_MAX * N_MAX], *Lmid = Lbuf[0];
     double v[N_MAX], base[N_MAX], dtau[N_MAX], w1[N_MAX], f1[N_MAX], w2[N_MAX], r2[N_MAX], vw[N_MAX], lw[N_MAX];
-    double next[N_ALL], gh;
+    double next[N_ALL], next_nh[N_ALL], gh;
     int piv[N_MAX], k, i, j, info;
     Flow f;
     if (!m->has_prev || m->h_prev <= 0.0) lam_mid = m->lambda_m;
@@ -416,7 +417,7 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
             }
         info = lu_factor(n, S, piv);
         if (info) { snprintf(msg, len, "stage matrix of set %d is singular (pivot %d)", k, info); return -1; }
-        spmv(n, &t.mnh_sp, m->alpha + k * N_C, base);
+        memcpy(base, m->nh + k * N_C, sizeof(double) * n);   /* M_NH alpha */
         spmv(n, &t.d_sp, tau + k * N_C, dtau);
         for (i = 0; i < n; i++) w1[i] = base[i] + gh * dtau[i];
         lu_solve(n, S, piv, w1);
@@ -429,8 +430,8 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         /* M_NH alpha_new = L W2 = r2 - gamma h D V W2 (the stage equation; D sparse, no dense product) */
         for (i = 0; i < n; i++) vw[i] = v[i] * w2[i];
         spmv(n, &t.d_sp, vw, lw);
-        for (i = 0; i < n; i++) lw[i] = r2[i] - gh * lw[i];
-        spmv(n, &t.mnh_inv_sp, lw, next + k * N_C);
+        for (i = 0; i < n; i++) next_nh[k * N_C + i] = r2[i] - gh * lw[i];
+        spmv(n, &t.mnh_inv_sp, next_nh + k * N_C, next + k * N_C);
     }
     /* lambda_m = G [L_oo(X)^-1 (M_NH alpha_c)_odd]_(0,1) at the new state's own skew (FiniteStateModel.mean_inflow,
      * FixedStepCore._mean_inflow): the row q = e0^T L_oo^-1 and dq/dX are refreshed every CONSISTENCY_REFRESH
@@ -462,11 +463,7 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
             m->row_x = f.x;
             m->have_row = 1;
         }
-        for (i = 0; i < N_CO; i++) {
-            double s = 0.0;
-            for (j = 0; j < N_C; j++) s += t.mnh[i * N_C + j] * next[j];
-            g[i] = s;
-        }
+        for (i = 0; i < N_CO; i++) g[i] = next_nh[i];   /* (M_NH alpha_c)_odd */
         for (i = 0; i < N_CO; i++) { a += m->row[i] * g[i]; b += m->drow[i] * g[i]; }
         lam = MEAN_INFLOW_GAIN * (a + (f.x - m->row_x) * b);
         for (it = 0; it < 2; it++) {
@@ -481,6 +478,7 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
     for (i = 0; i < N_ALL; i++) if (!isfinite(next[i])) { snprintf(msg, len, "the step produced non-finite states"); return -1; }
     if (!isfinite(new_lambda)) { snprintf(msg, len, "the step produced a non-finite mean inflow"); return -1; }
     memcpy(m->alpha, next, sizeof(next));
+    memcpy(m->nh, next_nh, sizeof(next_nh));
     m->lambda_prev = m->lambda_m;
     m->lambda_m = new_lambda;
     m->has_prev = 1;
@@ -503,8 +501,14 @@ int model_step(ModelData *m, double dt, char *msg, int len)
         return -1;
     }
     if (d.beta != m->beta) {  /* the wind turned: express the states in the new wind frame */
-        rotate_states(m->alpha, rotated, d.beta - m->beta);
-        memcpy(m->alpha, rotated, sizeof(rotated));
+        int k;
+        rotate_states(m->nh, rotated, d.beta - m->beta);   /* M_NH is block diagonal per m: it commutes */
+        memcpy(m->nh, rotated, sizeof(rotated));
+        for (k = 0; k < 2; k++) {
+            SetTables t;
+            set_tables(k, &t);
+            if (t.n > 0) spmv(t.n, &t.mnh_inv_sp, m->nh + k * N_C, m->alpha + k * N_C);
+        }
         m->beta = d.beta;
     }
     loads(m, &d, tau);
@@ -531,33 +535,33 @@ double md_weight(const ModelData *m, double x, double y, double eta, double sin_
 
 void model_outputs(ModelData *m)
 {
-    double hub[N_ALL], lam_scale = m->rotor_speed * m->radius;
-    double sin_chi = sin(m->skew), cb = cos(m->beta), sb = sin(m->beta), g0[N_C], g1[N_MAX];
+    double hub_nh[N_ALL], lam_scale = m->rotor_speed * m->radius;
+    double sin_chi = sin(m->skew), cb = cos(m->beta), sb = sin(m->beta);
     int i;
-    rotate_states(m->alpha, hub, -m->beta);     /* wind frame -> hub frame (model orientation) */
-    /* Pitt-Peters coefficients in the rotor's own azimuth, hub-fixed (Model.pitt_peters_inflow) */
-    matvec(N_C, T_MNH_C, hub, g0);
-    m->lambda_0 = sqrt(3.0) * g0[I01];
-    m->lambda_1c = I12C >= 0 ? sqrt(7.5) * g0[I12C] : 0.0;
-    if (N_S > 0 && I12S >= 0) { matvec(N_S, T_MNH_S, hub + N_C, g1); m->lambda_1s = sqrt(7.5) * g1[I12S]; }
-    else m->lambda_1s = 0.0;
-    if (m->rotation_sense < 0) for (i = 0; i < N_S; i++) hub[N_C + i] = -hub[N_C + i];  /* mirror y */
-    /* rows of T_MAP: NH w, MD w, u, v (N_OUT each); only the rows an output uses are formed: the disk grid's MD
-     * weight is 0 (eta = 0) and its in-plane rows are not outputs */
+    rotate_states(m->nh, hub_nh, -m->beta);     /* M_NH alpha, wind frame -> hub frame (model orientation) */
+    /* Pitt-Peters coefficients in the rotor's own azimuth, hub-fixed (Model.pitt_peters_inflow): M_NH alpha */
+    m->lambda_0 = sqrt(3.0) * hub_nh[I01];
+    m->lambda_1c = I12C >= 0 ? sqrt(7.5) * hub_nh[I12C] : 0.0;
+    m->lambda_1s = N_S > 0 && I12S >= 0 ? sqrt(7.5) * hub_nh[N_C + I12S] : 0.0;
+    if (m->rotation_sense < 0)   /* mirror y */
+        for (i = 0; i < N_S; i++) hub_nh[N_C + i] = -hub_nh[N_C + i];
+    /* rows of T_MAP (the field map times M_NH^-1, applied to M_NH alpha: 1e3 times less rounding than through
+     * alpha for (12, 8)): NH w, MD w, u, v (N_OUT each); only the rows an output uses are formed: the disk grid's
+     * MD weight is 0 (eta = 0) and its in-plane rows are not outputs */
     for (i = 0; i < N_OUT; i++) {
         double wmd = md_weight(m, T_OUT_X[i], T_OUT_Y[i], T_OUT_ETA[i], sin_chi, cb, sb);
-        double lam = dot4(N_ALL, T_MAP + (size_t)i * N_ALL, hub);
-        if (wmd != 0.0) lam += wmd * (dot4(N_ALL, T_MAP + (size_t)(N_OUT + i) * N_ALL, hub) - lam);
+        double lam = dot4(N_ALL, T_MAP + (size_t)i * N_ALL, hub_nh);
+        if (wmd != 0.0) lam += wmd * (dot4(N_ALL, T_MAP + (size_t)(N_OUT + i) * N_ALL, hub_nh) - lam);
         if (i < N_GRID) m->disk_w[i] = lam * lam_scale;
         else {
             int p = T_PROBE_SLOT[i - N_GRID];
-            m->probe_uvw[3 * p] = dot4(N_ALL, T_MAP + (size_t)(2 * N_OUT + i) * N_ALL, hub) * lam_scale;
-            m->probe_uvw[3 * p + 1] = dot4(N_ALL, T_MAP + (size_t)(3 * N_OUT + i) * N_ALL, hub) * lam_scale;
+            m->probe_uvw[3 * p] = dot4(N_ALL, T_MAP + (size_t)(2 * N_OUT + i) * N_ALL, hub_nh) * lam_scale;
+            m->probe_uvw[3 * p + 1] = dot4(N_ALL, T_MAP + (size_t)(3 * N_OUT + i) * N_ALL, hub_nh) * lam_scale;
             m->probe_uvw[3 * p + 2] = lam * lam_scale;
         }
     }
 #if N_WAKE > 0
-    wake_outputs(m, hub, lam_scale);
+    wake_outputs(m, hub_nh, lam_scale);
 #endif
 }
 

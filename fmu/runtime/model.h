@@ -18,6 +18,7 @@ typedef struct {
     double radius, rotation_sense;
     /* states (wind frame of THEORY, model orientation) */
     double alpha[N_C + N_S];
+    double nh[N_C + N_S];  /* M_NH alpha per set: what a step advances (alpha = M_NH^-1 nh, never back: THEORY 12) */
     double lambda_m, lambda_prev, h_prev;
     int has_prev;
     double row[N_CO], drow[N_CO], row_x;  /* mean-inflow row e0^T L_oo^-1 and its X-derivative */

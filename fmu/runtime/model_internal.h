@@ -37,7 +37,8 @@ double md_weight(const ModelData *m, double x, double y, double eta, double sin_
 void wake_push(ModelData *m);
 void wake_fill(ModelData *m);
 #if N_WAKE > 0
-void wake_outputs(ModelData *m, const double *hub, double scale);
+/* hub_nh: M_NH alpha in the hub frame (y mirrored for a clockwise rotor), as the output maps take it */
+void wake_outputs(ModelData *m, const double *hub_nh, double scale);
 #endif
 
 #endif

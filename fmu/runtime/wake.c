@@ -19,7 +19,7 @@ static void hub_states(const ModelData *m, const double *wind, double *hub)
 void wake_push(ModelData *m)
 {
     long slot = m->hist_count % WAKE_LEVELS;
-    hub_states(m, m->alpha, m->hist_x + slot * N_ALL);
+    hub_states(m, m->nh, m->hist_x + slot * N_ALL);   /* M_NH alpha: the wake tables act on it */
     memcpy(m->hist_tau + slot * N_ALL, m->tau_hub, sizeof(double) * N_ALL);
     m->hist_count++;
 }
@@ -34,11 +34,12 @@ void wake_fill(ModelData *m)
 }
 
 #if N_WAKE > 0
-/* the quasi-steady adjoint states of loads given in the hub axes of the model orientation, in the hub frame:
- * Lambda = M_NH^-1 L(X) V^-1 S tau per set, in the wind frame (THEORY 5.2; inflow_core.wake.RotorWake._adjoint) */
+/* the quasi-steady adjoint states of loads given in the hub axes of the model orientation, in the hub frame, as
+ * M_NH Lambda = L(X) V^-1 S tau per set, in the wind frame (THEORY 5.2; inflow_core.wake.RotorWake._adjoint): the
+ * wake tables act on M_NH-products */
 static void adjoint_hub(const ModelData *m, const double *L_c, const double *L_s, const double *tau_hm, double *out)
 {
-    double w[N_ALL], z[N_MAX], lz[N_MAX], lam[N_ALL];
+    double w[N_ALL], z[N_MAX], lam[N_ALL];
     int k, i;
     rotate_states(tau_hm, w, m->beta);
     memset(lam, 0, sizeof(lam));
@@ -47,8 +48,7 @@ static void adjoint_hub(const ModelData *m, const double *L_c, const double *L_s
         set_tables(k, &t);
         if (t.n == 0) continue;
         for (i = 0; i < t.n; i++) z[i] = t.s[i] * w[k * N_C + i] / (i == t.i01 ? m->v_t : m->v_m);
-        matvec(t.n, k == 0 ? L_c : L_s, z, lz);
-        matvec(t.n, t.mnh_inv, lz, lam + k * N_C);
+        matvec(t.n, k == 0 ? L_c : L_s, z, lam + k * N_C);
     }
     hub_states(m, lam, out);
 }
@@ -79,7 +79,7 @@ static void wake_delayed(const ModelData *m, const double *now, const double *hi
 
 #if N_WAKE > 0
 /* v(a) = v(b+, t - T) + v*(c+, t - T) - v*(d, t) at every wake probe, hub frame [m/s] */
-void wake_outputs(ModelData *m, const double *hub, double scale)
+void wake_outputs(ModelData *m, const double *hub_nh, double scale)
 {
     double L_c_buf[N_C * N_C], L_s_buf[N_MAX * N_MAX], lam_now[N_ALL], xd[N_ALL], td[N_ALL], lam_d[N_ALL];
     const double *L_c = L_c_buf, *L_s = L_s_buf;
@@ -112,7 +112,7 @@ void wake_outputs(ModelData *m, const double *hub, double scale)
         const double *corner[4];
         double wc[4];
         if (back > WAKE_HISTORY_S) { back = WAKE_HISTORY_S; m->clamp_count++; }  /* delay held at the history */
-        wake_delayed(m, hub, m->hist_x, back, xd);
+        wake_delayed(m, hub_nh, m->hist_x, back, xd);
         wake_delayed(m, m->tau_hub, m->hist_tau, back, td);
         adjoint_hub(m, L_c, L_s, td, lam_d);
         corner[0] = T_WAKE_BC + (((size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA + j) * 6) * N_ALL;
