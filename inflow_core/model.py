@@ -110,17 +110,26 @@ class StateSet:
         self.index_01 = self.states.index((0, 1)) if (0, 1) in self.states else None
         self.is_odd = np.array([(mm + nn) % 2 == 1 for mm, nn in self.states])
         self._powers = np.arange(self.max_power + 1, dtype=float)
+        # the few distinct (p1, p2, sign) of the entries (≈ 300 of 5476 for (12, 8)): per call F is formed for
+        # these only and spread by one gather, the same arithmetic per entry as forming it entry by entry
+        combos = np.stack([self.p1.ravel(), self.p2.ravel(), self.sign.ravel()], axis=1)
+        uniq, inverse = np.unique(combos, axis=0, return_inverse=True)
+        self._u_p1, self._u_p2 = uniq[:, 0].astype(int), uniq[:, 1].astype(int)
+        self._u_sign = uniq[:, 2].astype(float)
+        self._u_inverse = inverse.reshape(n, n) if n else np.zeros((0, 0), dtype=int)
 
     def influence(self, x: float) -> np.ndarray:
         """L(X) = (X^{p1} + sign X^{p2}) ∘ Γ (THEORY 2.5, 4.2)."""
         xp = x**self._powers
-        return (xp[self.p1] + self.sign * xp[self.p2]) * self.gamma
+        f = xp[self._u_p1] + self._u_sign * xp[self._u_p2]
+        return f.take(self._u_inverse) * self.gamma
 
     def influence_dx(self, x: float) -> np.ndarray:
         """dL/dX."""
-        powers = np.arange(self.max_power + 1, dtype=float)
+        powers = self._powers
         dxp = powers * np.where(powers > 0, x ** np.maximum(powers - 1, 0), 0.0)
-        return (dxp[self.p1] + self.sign * dxp[self.p2]) * self.gamma
+        f = dxp[self._u_p1] + self._u_sign * dxp[self._u_p2]
+        return f.take(self._u_inverse) * self.gamma
 
     def v_vector(self, flow: FlowCoefficients) -> np.ndarray:
         """Diagonal of V: V_T on the (0,1) equation, V_m on every other (THEORY 2.6, 7.1)."""

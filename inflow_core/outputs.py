@@ -175,8 +175,11 @@ class FieldMap:
         return np.stack([_to_alpha(sset, u_a), _to_alpha(sset, v_a)])
 
     def md_weight(self, skew_rad: float) -> np.ndarray:
-        """Weight of the MD field in the blend, b h/(1 + b h), per point (THEORY 4.5)."""
-        return self.md_weight_at(self.points[:, 0], self.points[:, 1], skew_rad)
+        """Weight of the MD field in the blend, b h/(1 + b h), per point (THEORY 4.5): ``md_weight_at`` at the
+        map's own points, with their skew-independent terms precomputed (the per-step path)."""
+        b = BLEND_GAIN * (1.0 - self._rho_b2 * math.sin(skew_rad) / self._d_b)
+        bh = np.maximum(b, 0.0) * self._h
+        return bh / (1.0 + bh)
 
     def md_weight_at(self, x_wind, y_wind, skew_rad: float) -> np.ndarray:
         """The blend weight with the points' in-plane coordinates in the wind frame given (x upstream): for maps

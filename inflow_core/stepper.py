@@ -176,23 +176,25 @@ class FixedStepCore:
             key = (flow.X, flow.V_T, flow.V_m, h)
             cached = self._cache[k]
             if cached is not None and cached[0] == key:  # identical coefficients: the same matrices, bit for bit
-                L, dv, lu, piv = cached[1]
+                L, v, lu, piv = cached[1]
             else:
                 L = sset.influence(flow.X)
-                dv = sset.D * sset.v_vector(flow)[None, :]  # D V
-                lu, piv, info = lapack.dgetrf(L + (GAMMA_SDIRK * h) * dv)
+                v = sset.v_vector(flow)
+                lu, piv, info = lapack.dgetrf(L + sset.D * ((GAMMA_SDIRK * h) * v))  # L + γh D V
                 if info != 0:
                     raise InflowConfigError(f"stage matrix of the {sset.kind} set is singular (info={info})")
-                self._cache[k] = (key, (L, dv, lu, piv))
+                self._cache[k] = (key, (L, v, lu, piv))
+            gh = GAMMA_SDIRK * h
             base = nh[k]  # M_NH α
             d_tau = sset.D @ tau
-            w1, _ = lapack.dgetrs(lu, piv, base + (GAMMA_SDIRK * h) * d_tau)
-            f1 = d_tau - dv @ w1  # M_NH α*(stage 1) = D(τ − V W1)
-            rhs2 = base + ((1.0 - GAMMA_SDIRK) * h) * f1 + (GAMMA_SDIRK * h) * d_tau
+            gd_tau = gh * d_tau
+            w1, _ = lapack.dgetrs(lu, piv, base + gd_tau)
+            f1 = d_tau - sset.D @ (v * w1)  # M_NH α*(stage 1) = D(τ − V W1)
+            rhs2 = base + ((1.0 - GAMMA_SDIRK) * h) * f1 + gd_tau
             w2, _ = lapack.dgetrs(lu, piv, rhs2)
             # M_NH α_new = L W2 = rhs2 − γh D V W2 (the stage equation): D is 6 % filled, so the C runtime
             # forms this product sparse, without a dense L·W2
-            new_nh.append(rhs2 - (GAMMA_SDIRK * h) * (dv @ w2))
+            new_nh.append(rhs2 - gh * (sset.D @ (v * w2)))
             new_alpha.append(sset.M_NH_inv @ new_nh[-1])
             if k == 0:
                 L_mid = L

@@ -98,7 +98,7 @@ def test_outputs_equal_the_numpy_oracle_over_a_20_s_manoeuvre(fmus, sense):
 
 
 def test_full_truncation_equals_the_oracle_over_the_20_s_manoeuvre(fmus):
-    """(12, 8), the whole manoeuvre: measured 9.6e-13 (at the descent step, t = 12.2 s; 4e-13 elsewhere).  Both
+    """(12, 8), the whole manoeuvre: measured 1.0e-12 (at the descent step, t = 12.2 s; 4e-13 elsewhere).  Both
     sides carry M_NH α and form every output from it (never α = M_NH⁻¹(M_NH α) in the loop, which cond(M_NH) ≈ 4e6
     turned into 9e-11), so what is left is the different rounding of LAPACK's blocked LU and the C loops in the
     stage solves, cond(L + γhDV)·ε.  The bound 2e-12 leaves a factor 2 for LAPACK's kernels on another CPU model:

@@ -386,7 +386,7 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
     double lam_mid, new_lambda;
     static const double gam = GAMMA_SDIRK;
     double Lbuf[2][N_MAX * N_MAX], S[N_MAX * N_MAX], *Lmid = Lbuf[0];
-    double v[N_MAX], base[N_MAX], dtau[N_MAX], w1[N_MAX], f1[N_MAX], w2[N_MAX], r2[N_MAX], vw[N_MAX], lw[N_MAX];
+    double v[N_MAX], ghv[N_MAX], base[N_MAX], dtau[N_MAX], w1[N_MAX], f1[N_MAX], w2[N_MAX], r2[N_MAX], vw[N_MAX], lw[N_MAX];
     double next[N_ALL], next_nh[N_ALL], gh;
     int piv[N_MAX], k, i, j, info;
     Flow f;
@@ -408,12 +408,13 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         influence(&t, f.x, L, 0);
         if (N_WAKE > 0) memcpy(k == 0 ? m->l_cache_c : m->l_cache_s, L, sizeof(double) * n * n);
         for (i = 0; i < n; i++) v[i] = i == t.i01 ? f.v_t : f.v_m;
-        /* the stage matrix L + gamma h D V, D sparse */
+        /* the stage matrix L + D (gamma h V), D sparse (the numpy core rounds it the same way) */
         memcpy(S, L, sizeof(double) * n * n);
+        for (i = 0; i < n; i++) ghv[i] = gh * v[i];
         for (i = 0; i < n; i++)
             for (j = t.d_sp.row[i]; j < t.d_sp.row[i + 1]; j++) {
                 int c = t.d_sp.col[j];
-                S[i * n + c] += gh * (t.d_sp.val[j] * v[c]);
+                S[i * n + c] += t.d_sp.val[j] * ghv[c];
             }
         info = lu_factor(n, S, piv);
         if (info) { snprintf(msg, len, "stage matrix of set %d is singular (pivot %d)", k, info); return -1; }
