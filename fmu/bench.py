@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .bench_table import markdown
 from .build import build_fmu, compile_host
 from .generate import VR, FmuSpec, Probe
 
@@ -116,12 +117,22 @@ def run_bench(quick: bool = False) -> dict:
     return figures
 
 
-def flops_per_step(n_c: int, n_s: int, n_out: int) -> float:
-    """Floating-point operations of one step counted from the shapes: per set an LU (2n³/3), two triangular
-    solve pairs (2·2n²), six matrix-vector products (6·2n²) and the stage-matrix forming (~4n²); the consistency
-    row every 8 steps (an LU of n_c, amortised); outputs: a (4 n_out × n) product."""
-    per_set = sum(2 * n**3 / 3 + 4 * n * n + 12 * n * n + 4 * n * n for n in (n_c, n_s))
-    return per_set + (2 * n_c**3 / 3) / 8 + 2 * 4 * n_out * (n_c + n_s)
+def flops_per_step(model, n_grid: int, n_field_probes: int) -> float:
+    """Floating-point operations of one C step (``runtime/model.c``), counted from the shapes and the tables'
+    nonzeros.  Per set of n states: L(X) formed (2n²), the stage matrix L + D(γhV) (2 nnz D), its LU (2n³/3), two
+    triangular-solve pairs (2·2n²), three products with D and one with M_NH⁻¹ (2 nnz each); the mean-inflow row
+    every CONSISTENCY_REFRESH steps (an LU of the n_odd block and two solves, amortised); outputs: one map row
+    (2 n_all) per grid point and four per field probe."""
+    from inflow_core.stepper import CONSISTENCY_REFRESH
+
+    total = 0.0
+    for s in model.sets:
+        n, nnz_d, nnz_mi = s.size, np.count_nonzero(s.D), np.count_nonzero(s.M_NH_inv)
+        total += 2 * n * n + 2 * nnz_d + 2 * n**3 / 3 + 4 * n * n + 3 * 2 * nnz_d + 2 * nnz_mi
+    k = model.cos.n_odd
+    total += (2 * k**3 / 3 + 2 * 2 * k * k + 2 * k * model.cos.size) / CONSISTENCY_REFRESH
+    n_all = model.cos.size + model.sin.size
+    return total + 2 * n_all * (n_grid + 4 * n_field_probes)
 
 
 def peak_gflops(size: int = 1500, repeats: int = 3) -> float:
@@ -200,7 +211,7 @@ def full(quick: bool = False) -> dict:
     from inflow_core.cli.bench import run_bench as core_bench
     from inflow_core.model import FiniteStateModel
 
-    from .generate import FmuSpec
+    from .generate import FmuSpec, Probe
 
     figures = {"machine": None}
     core = core_bench(quick)
@@ -210,14 +221,16 @@ def full(quick: bool = False) -> dict:
     figures["exact_vs_finite_state"] = exact_versus_finite_state()
     figures["scaling"] = scaling(quick)
     m = FiniteStateModel(12, 8)
-    n_out = 64 + len(PROBES)
-    flops = flops_per_step(m.cos.size, m.sin.size, n_out)
+    flops = flops_per_step(m, 64, len(PROBES))
     peak = peak_gflops(800 if quick else 1500)
     figures["flops_per_step"] = flops
     figures["machine_peak_gflops"] = peak
     figures["c_step_fraction_of_peak"] = flops / (figures["inflow_step_c_us_median"] * 1e-6) / (peak * 1e9)
     figures["numpy_step_fraction_of_peak"] = flops / (figures["numpy_step_us_median"] * 1e-6) / (peak * 1e9)
     figures["fmu_instance_bytes"] = instance_bytes(FmuSpec(odd=12, even=8, step_s=1 / 120, probes=PROBES))
+    # with one wake probe below the disk: the 1.5 s history of states and loads is part of every instance
+    wake = FmuSpec(odd=12, even=8, step_s=1 / 120, probes=(*PROBES, Probe("tail", -7.0, 0.3, 1.0)))
+    figures["fmu_instance_bytes_with_wake_history"] = instance_bytes(wake)
     from .peers import dynbem_steps
 
     figures["peers"] = {"dynbem": dynbem_steps(quick)}  # None where not installed (pip install rotor-inflow[peers])
@@ -274,6 +287,7 @@ def run(args) -> int:
     figures = full(args.quick)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "bench.json").write_text(json.dumps(figures, indent=2))
+    (args.out / "bench.md").write_text(markdown(figures))  # the README's table
     png = plot(figures, args.out)
     if args.json:
         print(json.dumps(figures))
@@ -281,5 +295,5 @@ def run(args) -> int:
         for k, v in figures.items():
             if isinstance(v, float):
                 print(f"{k}: {v:.3f}")
-    print(f"wrote {args.out / 'bench.json'} and {png}", file=sys.stderr)
+    print(f"wrote {args.out / 'bench.json'}, {args.out / 'bench.md'} and {png}", file=sys.stderr)
     return 0

@@ -177,4 +177,7 @@ def test_bench_quick_smoke(tmp_path, capsys):
         assert figures[key] > 0, key
     assert len(figures["scaling"]["truncations"]) == 5
     assert (tmp_path / "bench_scaling.png").exists()
+    table = (tmp_path / "bench.md").read_text()  # the README's table, from the same figures
+    assert f"| C doStep from a C host (no Python) | {figures['inflow_step_c_us_median']:.3g} |" in table
+    assert figures["fmu_instance_bytes_with_wake_history"] > figures["fmu_instance_bytes"] + 300 * 136 * 8
     assert json.loads(capsys.readouterr().out.splitlines()[-1])["flops_per_step"] == figures["flops_per_step"]

@@ -5,6 +5,7 @@ import math
 import os
 import subprocess
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -241,6 +242,49 @@ def test_exported_symbols_and_start_values(fmus):
             n = int(v.dimensions[0].start) if v.dimensions else 1
             assert len(starts) == n and fmu.getFloat64([v.valueReference], nValues=n) == starts, v.name
     fmu.freeInstance()
+
+
+#: every C library function the FMU binary may import: arithmetic, memory and formatting into buffers.  No file,
+#: socket, process or environment call (open, fopen, fwrite, getenv, dlopen, ...): the FMU reads nothing outside its
+#: resources (it has none: every table is compiled in) and writes no files; messages go to the importer's logger.
+ALLOWED_IMPORTS = {"atan2", "calloc", "cos", "floor", "fmax", "free", "hypot", "llround", "malloc", "memcpy", "memset",
+                   "pow", "sin", "sincos", "snprintf", "sqrt", "strcmp", "tan", "vsnprintf", "exp", "log", "fabs",
+                   "memmove", "strlen", "atan", "copysign"}  # fmt: skip
+WEAK_RUNTIME = {"_ITM_deregisterTMCloneTable", "_ITM_registerTMCloneTable", "__cxa_finalize", "__gmon_start__"}
+
+
+def _imports(binary: str) -> set[str]:
+    out = subprocess.run(["nm", "-D", "--undefined-only", binary], capture_output=True, text=True, check=True).stdout
+    return {line.split()[-1].split("@")[0] for line in out.splitlines() if line.strip()}
+
+
+@pytest.mark.skipif(SANITIZED_RUN, reason="the sanitizers' runtime imports file functions of its own")
+def test_the_binary_imports_no_file_or_process_function(fmus, fmu2):
+    for binary in (f"{extract(fmus['full'][1])}/binaries/x86_64-linux/rotor_inflow.so",
+                   f"{extract(fmu2)}/binaries/linux64/rotor_inflow.so"):  # fmt: skip
+        extra = _imports(binary) - ALLOWED_IMPORTS - WEAK_RUNTIME
+        assert not extra, f"{binary} imports {sorted(extra)}"
+
+
+def test_a_run_writes_no_file(fmus, tmp_path, monkeypatch):
+    """Run from an empty working directory: nothing appears in it, nor beside the unpacked FMU."""
+    _, path = fmus["small"]
+    unzipped = Path(extract(path))
+    before = sorted(p.relative_to(unzipped) for p in unzipped.rglob("*"))
+    monkeypatch.chdir(tmp_path)
+    guid = read_model_description(path).guid
+    fmu = FMU3Slave(guid=guid, unzipDirectory=str(unzipped), modelIdentifier="rotor_inflow")
+    fmu.instantiate()
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.setFloat64([VR["thrust"]], [40000.0])
+    fmu.exitInitializationMode()
+    for k in range(50):
+        fmu.doStep(k * 0.02, 0.02)
+    with pytest.raises(Exception, match="fmi3SetFloat64"):  # an error path too: logged, not written
+        fmu.setFloat64([VR["rotor_speed"]], [float("nan")])
+    fmu.freeInstance()
+    assert list(tmp_path.iterdir()) == []
+    assert sorted(p.relative_to(unzipped) for p in unzipped.rglob("*")) == before
 
 
 def test_wrong_token_is_refused(fmus):

@@ -1,0 +1,70 @@
+"""The README's benchmark table (results/bench.md), from the figures of one ``rotor-inflow bench`` run."""
+
+from __future__ import annotations
+
+
+def _num(v) -> str:
+    return "—" if v is None else f"{v:.3g}"
+
+
+def _row(what: str, median, p99, unit: str, note: str) -> str:
+    return f"| {what} | {_num(median)} | {_num(p99)} | {unit} | {note} |"
+
+
+def _peers(f: dict) -> list[str]:
+    dyn = (f.get("peers") or {}).get("dynbem")
+    if not dyn:
+        return ["| dynbem | — | — | µs | not installed (`pip install rotor-inflow[peers]`) |"]
+    v = dyn["version"]
+    return [
+        _row(f"dynbem {v} Pitt–Peters step", dyn["dynbem_pitt_peters_step_us_median"],
+             dyn["dynbem_pitt_peters_step_us_p99"], "µs", "blade elements + 3 inflow states + hub loads; no field"),
+        _row(f"dynbem {v} free-vortex (VPM) step", dyn["dynbem_vpm_step_us_median"], dyn["dynbem_vpm_step_us_p99"],
+             "µs", "vortex particles; no field velocities exposed"),
+    ]  # fmt: skip
+
+
+def _scaling(sc: dict) -> list[str]:
+    lines = ["", "| truncation | states | numpy step [µs] |", "|---|---|---|"]
+    for r in sc["truncations"]:
+        lines.append(f"| ({r['odd']}, {r['even']}) | {r['states']} | {r['numpy_step_us_median']:.3g} |")
+    points = ", ".join(f"{r['points']}: {r['field_us']:.3g} µs" for r in sc["points"])
+    lines += ["", f"Step cost ∝ states^{sc['step_cost_exponent_in_states']:.2f}; field cost ∝ "
+                  f"points^{sc['field_cost_exponent_in_points']:.2f} ({points})."]  # fmt: skip
+    return lines
+
+
+def markdown(f: dict) -> str:
+    """One run, one machine: compare the ratios within it (the machines are shared and noisy)."""
+    m, ex = f.get("machine") or {}, f["exact_vs_finite_state"]
+    cheaper = (f"{ex['exact_over_finite_state']:.0f}× cheaper; w RMS error {ex['finite_state_w_rms_pct']:.2f} % "
+               "of the peak")
+    peak = (f"C step at {100 * f['c_step_fraction_of_peak']:.1f} % of this machine's matmul peak "
+            f"({f['machine_peak_gflops']:.0f} GFLOP/s)")  # fmt: skip
+    lines = [
+        f"One run of `make bench` (python {m.get('python')}, numpy {m.get('numpy')}, {m.get('cpus')} CPUs; "
+        f"{f['case']}).",
+        "",
+        "| what | median | p99 | unit | what it computes |",
+        "|---|---|---|---|---|",
+        _row("C doStep from a C host (no Python)", f["inflow_step_c_us_median"], f["inflow_step_c_us_p99"], "µs",
+             "136 states, 64 disk points, 8 probes above the disk"),
+        _row("doStep through fmpy", f["fmpy_step_us_median"], f["fmpy_step_us_p99"], "µs",
+             "the same, plus fmpy's ctypes call"),
+        _row("numpy core step", f["numpy_step_us_median"], f["numpy_step_us_p99"], "µs",
+             "the same step and outputs in inflow_core"),
+        _row("JSBSim AH-1S frame", f.get("jsbsim_frame_us_median"), f.get("jsbsim_frame_us_p99"), "µs",
+             "`fdm.run()`: the whole aircraft, FGRotor's uniform lagged inflow included"),
+        _row("exact solution per point", ex["exact_point_us"], None, "µs", "convolution integrals, one point"),
+        _row("finite-state field per point", ex["finite_state_point_us"], None, "µs", cheaper),
+        _row("instantiate + initialise", f["instantiate_initialize_ms_median"], None, "ms", "FMI 3 through fmpy"),
+        _row("precompute (12, 8)", f["precompute_ms"], None, "ms", "every matrix of the truncation"),
+        _row("FMU build", f["fmu_build_s"], None, "s", "generate + compile"),
+        _row("memory per FMU instance", f["fmu_instance_bytes"] / 1024, None, "KiB", "the serialised state"),
+        _row("... with a wake probe", f["fmu_instance_bytes_with_wake_history"] / 1024, None, "KiB",
+             "the same plus the 1.5 s history of states and loads"),
+        _row("floating-point operations per step", f["flops_per_step"] / 1e3, None, "kflop", peak),
+        *_peers(f),
+        *_scaling(f["scaling"]),
+    ]  # fmt: skip
+    return "\n".join(lines) + "\n"
