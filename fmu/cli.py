@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 import tomllib
 from pathlib import Path
@@ -10,30 +11,62 @@ from inflow_core.errors import InflowConfigError
 
 from .generate import FmuSpec, Probe
 
+#: limits of a probes file, which may come from anywhere: its size (a probe is ~50 bytes, so 1 MiB is 20 000 of
+#: them), the probe count (each output probe adds four map rows of 136 states and three outputs), the wake probes
+#: (each adds ~1.7 k tabulated points, 14 s of build time and 5.6 MB of tables for (12, 8)), and a position's size
+#: (1 km: beyond any aircraft; the field maps of points that far are zero to rounding anyway)
+MAX_PROBES_FILE_BYTES = 1 << 20
+MAX_PROBES = 256
+MAX_WAKE_PROBES = 16
+MAX_PROBE_DISTANCE_M = 1000.0
+
 
 def read_probes(path: Path) -> tuple[Probe, ...]:
-    """probes.toml: [[probe]] tables with name, x, y, z [m] in the hub frame (x nose, y right, z down)."""
+    """probes.toml: [[probe]] tables with name, x, y, z [m] in the hub frame (x nose, y right, z down).  An untrusted
+    file: every error names the file, the probe and the key, and says what is allowed."""
+    where = f"probes file {str(path)!r}"
     try:
+        size = path.stat().st_size
+        if size > MAX_PROBES_FILE_BYTES:
+            raise InflowConfigError(f"{where} is {size} bytes; at most {MAX_PROBES_FILE_BYTES} are read")
         data = tomllib.loads(path.read_text())
     except OSError as exc:
-        raise InflowConfigError(f"cannot read probes file {str(path)!r}: {exc.strerror}") from None
+        raise InflowConfigError(f"cannot read {where}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise InflowConfigError(f"{where} is not UTF-8 text: {exc.reason} at byte {exc.start}") from None
     except tomllib.TOMLDecodeError as exc:
-        raise InflowConfigError(f"probes file {str(path)!r} is not valid TOML: {exc}") from None
+        raise InflowConfigError(f"{where} is not valid TOML: {exc}") from None
     unknown = set(data) - {"probe"}
     if unknown:
-        raise InflowConfigError(f"probes file {str(path)!r}: unknown key(s) {sorted(unknown)}; allowed: probe")
+        raise InflowConfigError(f"{where}: unknown key(s) {sorted(unknown)}; allowed: probe")
+    entries = data.get("probe", [])
+    if not isinstance(entries, list):
+        raise InflowConfigError(f"{where}: probe must be an array of tables ([[probe]]), got {type(entries).__name__}")
+    if len(entries) > MAX_PROBES:
+        raise InflowConfigError(f"{where}: {len(entries)} probes; at most {MAX_PROBES}")
     probes = []
-    for i, entry in enumerate(data.get("probe", [])):
+    for i, entry in enumerate(entries):
         if not isinstance(entry, dict):
-            raise InflowConfigError(f"probes file: probe[{i}] must be a table with name, x, y, z")
+            raise InflowConfigError(f"{where}: probe[{i}] must be a table with name, x, y, z")
         missing = {"name", "x", "y", "z"} - set(entry)
         extra = set(entry) - {"name", "x", "y", "z"}
         if missing or extra:
-            raise InflowConfigError(f"probes file: probe[{i}] keys missing {sorted(missing)} / unknown {sorted(extra)}")
-        try:
-            probes.append(Probe(str(entry["name"]), float(entry["x"]), float(entry["y"]), float(entry["z"])))
-        except (TypeError, ValueError):
-            raise InflowConfigError(f"probes file: probe[{i}] x, y, z must be numbers") from None
+            raise InflowConfigError(f"{where}: probe[{i}] keys missing {sorted(missing)} / unknown {sorted(extra)}")
+        if not isinstance(entry["name"], str):
+            raise InflowConfigError(f"{where}: probe[{i}].name must be a string, got {entry['name']!r}")
+        coords = []
+        for key in ("x", "y", "z"):
+            v = entry[key]
+            label = f"{where}: probe[{i}] ({entry['name']!r}).{key} = {v!r}"
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise InflowConfigError(f"{label} must be a number [m]")
+            if not math.isfinite(v) or abs(v) > MAX_PROBE_DISTANCE_M:
+                raise InflowConfigError(f"{label} must be a finite number within ±{MAX_PROBE_DISTANCE_M:g} m")
+            coords.append(float(v))
+        probes.append(Probe(entry["name"], *coords))
+    n_wake = sum(p.z > 0 for p in probes)
+    if n_wake > MAX_WAKE_PROBES:
+        raise InflowConfigError(f"{where}: {n_wake} probes below the disk (z > 0); at most {MAX_WAKE_PROBES}")
     return tuple(probes)
 
 

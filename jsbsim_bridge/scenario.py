@@ -262,17 +262,27 @@ _POSITIVE = _Interval(0.0, math.inf, lo_closed=False, hi_closed=False)
 _OFFSET = _Interval(-1.0, 1.0)
 
 
+#: a scenario file is untrusted input: at most this many bytes are read (the shipped ones are under 2 kB; 1 MiB
+#: holds some 30 000 breakpoints of input tracks)
+MAX_SCENARIO_BYTES = 1 << 20
+
+
 def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     """Read and check one scenario file; every schema error raises ScenarioError naming file, key, value and the
     allowed values."""
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_SCENARIO_BYTES:
+            raise ScenarioError(f"{path}: the scenario file is {size} bytes; at most {MAX_SCENARIO_BYTES} are read")
         with path.open("rb") as fh:
             doc = tomllib.load(fh)
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read scenario file: {exc.strerror or exc}") from exc
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML (not UTF-8 text: {exc.reason} at byte {exc.start})") from exc
 
     c = _Checker(path)
     c.keys(doc, _TOP_KEYS, "")

@@ -10,6 +10,7 @@ import pytest
 from inflow_core.errors import InflowError
 from jsbsim_bridge.scenario import (
     CONTROLS,
+    MAX_SCENARIO_BYTES,
     SCENARIO_DIR,
     Initial,
     InputTrack,
@@ -308,6 +309,17 @@ def test_unreadable_and_malformed_files(tmp_path):
     with pytest.raises(ScenarioError, match=re.escape(str(missing))):
         load_scenario(missing)
     assert "not valid TOML" in _error(tmp_path, 'name = "unterminated\n')
+
+
+def test_huge_and_binary_files_are_refused(tmp_path):
+    big = tmp_path / "big.toml"
+    big.write_text("# padding\n" * (MAX_SCENARIO_BYTES // 10 + 1))
+    with pytest.raises(ScenarioError, match=f"at most {MAX_SCENARIO_BYTES} are read"):
+        load_scenario(big)
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b"\xff\xfe\x00garbage")
+    with pytest.raises(ScenarioError, match="not valid TOML"):
+        load_scenario(binary)
 
 
 def test_tracks_built_in_code_are_checked():
