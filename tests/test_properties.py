@@ -154,3 +154,25 @@ def test_fmu_random_call_orders_never_crash(fmu_path, order):
         except FMICallException:
             pass
     fmu.freeInstance()
+
+
+@SETTINGS
+@given(skew_deg=st.floats(0.0, 90.0), h=st.floats(0.01, 1.5), seed=st.integers(0, 2**16),
+       scale=st.floats(1e-6, 1e-1))  # fmt: skip
+@example(skew_deg=90.0, h=1.5, seed=0, scale=1e-1)  # edgewise: X = tan 45° = 1, the largest powers of L
+def test_linear_mode_at_any_skew_stays_finite_and_bounded(skew_deg, h, seed, scale):
+    """Linear mode (V = 1), skew 0–90°, random loads on every odd state, any step: from rest, 200 steps stay
+    finite, and M_NH α stays within 1e3 times its steady value (the amplification matrix's norm is about 200 at
+    the largest step, so a transient may exceed the steady state by that much; a blow-up grows without bound)."""
+    rng = np.random.default_rng(seed)
+    tau_c, tau_s = np.zeros(MODEL.cos.size), np.zeros(MODEL.sin.size)
+    tau_c[: MODEL.cos.n_odd] = scale * rng.standard_normal(MODEL.cos.n_odd)
+    tau_s[: MODEL.sin.n_odd] = scale * rng.standard_normal(MODEL.sin.n_odd)
+    core = FixedStepCore(MODEL, h, mode="linear", skew_rad=math.radians(skew_deg))
+    steady = np.concatenate(MODEL.steady_linear(tau_c, tau_s, math.radians(skew_deg)))
+    bound = 1e3 * np.max(np.abs(np.concatenate([MODEL.cos.M_NH @ steady[: MODEL.cos.size],
+                                                 MODEL.sin.M_NH @ steady[MODEL.cos.size :]])))  # fmt: skip
+    for _ in range(200):
+        s = core.step(tau_c, tau_s)
+        g = np.concatenate(s.nh_states(MODEL))
+        assert np.all(np.isfinite(g)) and np.max(np.abs(g)) <= bound
