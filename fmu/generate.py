@@ -168,10 +168,7 @@ def tables(spec: FmuSpec) -> dict[str, np.ndarray]:
     t: dict[str, np.ndarray] = {}
     for suffix, s in (("C", model.cos), ("S", model.sin)):
         t[f"T_GAMMA_{suffix}"] = s.gamma.ravel()
-        t[f"T_D_{suffix}"] = s.D.ravel()
-        t[f"T_MNH_{suffix}"] = s.M_NH.ravel()
-        t[f"T_MNHINV_{suffix}"] = s.M_NH_inv.ravel()
-        for name, mat in (("D", s.D), ("MNH", s.M_NH), ("MNHINV", s.M_NH_inv)):
+        for name, mat in (("D", s.D), ("MNHINV", s.M_NH_inv)):
             t.update(_csr(f"T_{name}_{suffix}", mat))  # sparse (6-10 % filled): the per-step products
         t[f"T_S_{suffix}"] = s.S
         t[f"T_P1_{suffix}"] = s.p1.ravel().astype(np.int8)

@@ -8,16 +8,14 @@
 void set_tables(int k, SetTables *t)
 {
     if (k == 0) {
-        t->n = N_C; t->gamma = T_GAMMA_C; t->d = T_D_C; t->mnh = T_MNH_C; t->mnh_inv = T_MNHINV_C; t->s = T_S_C;
+        t->n = N_C; t->gamma = T_GAMMA_C; t->s = T_S_C;
         t->p1 = T_P1_C; t->p2 = T_P2_C; t->sign = T_SIGN_C; t->i01 = I01;
         t->d_sp = (Sparse){T_D_C_ROW, T_D_C_COL, T_D_C_VAL};
-        t->mnh_sp = (Sparse){T_MNH_C_ROW, T_MNH_C_COL, T_MNH_C_VAL};
         t->mnh_inv_sp = (Sparse){T_MNHINV_C_ROW, T_MNHINV_C_COL, T_MNHINV_C_VAL};
     } else {
-        t->n = N_S; t->gamma = T_GAMMA_S; t->d = T_D_S; t->mnh = T_MNH_S; t->mnh_inv = T_MNHINV_S; t->s = T_S_S;
+        t->n = N_S; t->gamma = T_GAMMA_S; t->s = T_S_S;
         t->p1 = T_P1_S; t->p2 = T_P2_S; t->sign = T_SIGN_S; t->i01 = -1;
         t->d_sp = (Sparse){T_D_S_ROW, T_D_S_COL, T_D_S_VAL};
-        t->mnh_sp = (Sparse){T_MNH_S_ROW, T_MNH_S_COL, T_MNH_S_VAL};
         t->mnh_inv_sp = (Sparse){T_MNHINV_S_ROW, T_MNHINV_S_COL, T_MNHINV_S_VAL};
     }
 }

@@ -16,8 +16,8 @@ typedef struct {
 
 typedef struct {
     int n;
-    const double *gamma, *d, *mnh, *mnh_inv, *s;
-    Sparse d_sp, mnh_sp, mnh_inv_sp;   /* D, M_NH and M_NH^-1 are 6-10 % filled: the per-step products use these */
+    const double *gamma, *s;
+    Sparse d_sp, mnh_inv_sp;   /* D and M_NH^-1 are 6-10 % filled (the step carries M_NH alpha: no M_NH needed) */
     const signed char *p1, *p2, *sign;
     int i01;
 } SetTables;

@@ -47,8 +47,16 @@ static void adjoint_hub(const ModelData *m, const double *L_c, const double *L_s
         SetTables t;
         set_tables(k, &t);
         if (t.n == 0) continue;
+        const double *L = k == 0 ? L_c : L_s;
+        int r, c;
         for (i = 0; i < t.n; i++) z[i] = t.s[i] * w[k * N_C + i] / (i == t.i01 ? m->v_t : m->v_m);
-        matvec(t.n, k == 0 ? L_c : L_s, z, lam + k * N_C);
+        /* L z by the columns of z's nonzeros: loads sit on the odd states, mostly on three of them (thrust and hub
+         * moments) unless the tau input is used; zero columns add exact zeros (the sum differs only in its order) */
+        memset(lam + k * N_C, 0, sizeof(double) * t.n);
+        for (c = 0; c < t.n; c++) {
+            if (z[c] == 0.0) continue;
+            for (r = 0; r < t.n; r++) lam[k * N_C + r] += L[r * t.n + c] * z[c];
+        }
     }
     hub_states(m, lam, out);
 }
