@@ -39,8 +39,16 @@ WING_INPUTS = ("bridge/theta-downwash-wing-rad", "bridge/phi-downwash-wing-rad",
 FIN_INPUTS = ("bridge/beta-fin-rad", "bridge/qbar-fin-psf")
 FORCE_PROPERTIES = ("bridge/force-x-lbs", "bridge/force-y-lbs", "bridge/force-z-lbs")
 MOMENT_PROPERTIES = ("bridge/moment-l-lbsft", "bridge/moment-m-lbsft", "bridge/moment-n-lbsft")
+#: the blade-element main rotor's hub loads (body axes): forces at the hub, the moment about the hub centre
+ROTOR_FORCE_PROPERTIES = ("bridge/rotor-force-x-lbs", "bridge/rotor-force-y-lbs", "bridge/rotor-force-z-lbs")
+ROTOR_MOMENT_PROPERTIES = ("bridge/rotor-moment-l-lbsft", "bridge/rotor-moment-m-lbsft", "bridge/rotor-moment-n-lbsft")
 BRIDGE_PROPERTIES = (*DOWNWASH_INPUTS.values(), QBAR_INPUT[1], *WING_INPUTS, *FIN_INPUTS, *FORCE_PROPERTIES,
-                     *MOMENT_PROPERTIES)  # fmt: skip
+                     *MOMENT_PROPERTIES, *ROTOR_FORCE_PROPERTIES, *ROTOR_MOMENT_PROPERTIES)  # fmt: skip
+ROTORS = ("fgrotor", "blade-element")
+#: with the blade-element rotor, FGRotor's main rotor is shrunk by this factor in every length, with its Lock number
+#: kept (I_β ∝ c R⁴): its loads fall by 1e-8 or more (0.0007 lbf of thrust measured) while its equations stay
+#: regular (a zero lift slope or chord makes them NaN), and it still turns the tail rotor (ExternalRPM 0)
+FGROTOR_SHRINK = 0.01
 
 
 class AircraftError(RuntimeError):
@@ -65,6 +73,9 @@ class RotorGeometry:
     blade_mass_moment_slugft: float
     polar_moment_slugft2: float
     engine_power_hp: float
+    chord_ft: float
+    twist_rad: float  # root to tip, linear (FGRotor's <twist>)
+    flap_inertia_slugft2: float  # about the flap hinge (FGRotor's <flappingmoment>)
 
 
 def stock_dir() -> Path:
@@ -78,10 +89,11 @@ def _replace_once(text: str, pattern: str, repl: str, what: str) -> str:
     return new
 
 
-def _external_reactions(location_in: tuple[float, float, float]) -> str:
+def _external_reactions(location_in: tuple[float, float, float], force_props=FORCE_PROPERTIES,
+                        moment_props=MOMENT_PROPERTIES) -> str:  # fmt: skip
     x, y, z = location_in
     forces = []
-    for prop, direction in zip(FORCE_PROPERTIES, ("1 0 0", "0 1 0", "0 0 1"), strict=True):
+    for prop, direction in zip(force_props, ("1 0 0", "0 1 0", "0 0 1"), strict=True):
         dx, dy, dz = direction.split()
         forces.append(f"""    <force name="{prop.split('/')[-1]}" frame="BODY" unit="LBS">
       <function><property>{prop}</property></function>
@@ -89,13 +101,13 @@ def _external_reactions(location_in: tuple[float, float, float]) -> str:
       <direction><x>{dx}</x><y>{dy}</y><z>{dz}</z></direction>
     </force>""")
     moments = []
-    for prop, direction in zip(MOMENT_PROPERTIES, ("1 0 0", "0 1 0", "0 0 1"), strict=True):
+    for prop, direction in zip(moment_props, ("1 0 0", "0 1 0", "0 0 1"), strict=True):
         dx, dy, dz = direction.split()
         moments.append(f"""    <moment name="{prop.split('/')[-1]}" frame="BODY" unit="LBSFT">
       <function><property>{prop}</property></function>
       <direction><x>{dx}</x><y>{dy}</y><z>{dz}</z></direction>
     </moment>""")
-    return "  <external_reactions>\n" + "\n".join(forces + moments) + "\n  </external_reactions>\n"
+    return "\n".join(forces + moments)
 
 
 def _number(text: str, tag: str, what: str) -> float:
@@ -134,6 +146,8 @@ def rotor_geometry(src: Path | None = None) -> RotorGeometry:
         blade_mass_moment_slugft=_number(rotor, "massmoment", "the blade mass moment"),
         polar_moment_slugft2=_number(rotor, "polarmoment", "the rotor's polar moment"),
         engine_power_hp=_number(_engine_file(src, xml), "power", "the engine power"),
+        chord_ft=_number(rotor, "chord", "the blade chord"), twist_rad=_number(rotor, "twist", "the blade twist"),
+        flap_inertia_slugft2=_number(rotor, "flappingmoment", "the blade flapping moment"),
     )  # fmt: skip
 
 
@@ -216,8 +230,13 @@ def _fin_channel(xml: str) -> str:
     return _in_function(xml, "aero/moment/Nb_vt", "aero/qbar-psf", "bridge/qbar-fin-psf")
 
 
-def derive(root: Path, fixed_rpm: bool = False) -> Path:
-    """Write the derived aircraft under root/aircraft/ah1s_inflow; return root (for FGFDMExec(root))."""
+def derive(root: Path, fixed_rpm: bool = False, rotor: str = "fgrotor") -> Path:
+    """Write the derived aircraft under root/aircraft/ah1s_inflow; return root (for FGFDMExec(root)).
+
+    ``rotor="blade-element"``: the main rotor's loads come from the bridge (``bridge/rotor-*`` at the hub) and
+    FGRotor's main rotor is shrunk out of the way (FGROTOR_SHRINK); the rotor speed is then always dictated."""
+    if rotor not in ROTORS:
+        raise AircraftError(f"rotor {rotor!r}: allowed {', '.join(ROTORS)}")
     src = stock_dir()
     if not (src / f"{STOCK}.xml").is_file():
         raise AircraftError(f"the installed jsbsim has no {STOCK} at {src}")
@@ -241,7 +260,10 @@ def derive(root: Path, fixed_rpm: bool = False) -> Path:
     xml = _wing_channel(xml)
     xml = _fin_channel(xml)
     geom = rotor_geometry(src)
-    xml = _replace_once(xml, r"(\s*)<propulsion>", "\n" + _external_reactions(geom.htail_in) + r"\1<propulsion>",
+    reactions = ("  <external_reactions>\n" + _external_reactions(geom.htail_in) + "\n"
+                 + _external_reactions(geom.hub_in, ROTOR_FORCE_PROPERTIES, ROTOR_MOMENT_PROPERTIES)
+                 + "\n  </external_reactions>\n")  # fmt: skip
+    xml = _replace_once(xml, r"(\s*)<propulsion>", "\n" + reactions.replace("\\", "\\\\") + r"\1<propulsion>",
                         "<propulsion> section")  # fmt: skip
     # the bridge properties exist from load on (a read of a missing property is an error in JSBSim)
     declared = "\n".join(f'    <property value="0.0"> {p} </property>' for p in BRIDGE_PROPERTIES)
@@ -249,11 +271,18 @@ def derive(root: Path, fixed_rpm: bool = False) -> Path:
                         f'\n  <system name="rotor-inflow bridge">\n{declared}\n  </system>\n' + r"\1<flight_control",
                         "<flight_control> section")  # fmt: skip
     path.write_text(xml)
-    if fixed_rpm:
-        rotor = dst / "Engines" / "ah1s_rotor.xml"
-        text = rotor.read_text()
+    if fixed_rpm or rotor == "blade-element":
+        engine = dst / "Engines" / "ah1s_rotor.xml"
+        text = engine.read_text()
         text = _replace_once(text, r"(</rotor>)", r"  <ExternalRPM> -1 </ExternalRPM>\n\1", "</rotor>")
-        rotor.write_text(text)
+        if rotor == "blade-element":
+            k = FGROTOR_SHRINK
+            for tag, power in (("diameter", 1), ("chord", 1), ("hingeoffset", 1), ("massmoment", 4),
+                               ("flappingmoment", 5), ("polarmoment", 5)):  # fmt: skip
+                value = _number(text, tag, f"the rotor's {tag}") * k**power
+                text = _replace_once(text, rf"(<{tag}[^>]*>)\s*[-+0-9.eE]+\s*(</{tag}>)", rf"\g<1> {value!r} \g<2>",
+                                     f"the rotor's <{tag}>")  # fmt: skip
+        engine.write_text(text)
     # the derived model must read the bridge properties and no longer FGRotor's
     final = path.read_text()
     for _old, new in [*DOWNWASH_INPUTS.items(), QBAR_INPUT]:

@@ -19,6 +19,8 @@ def register(sub) -> None:
     p.add_argument("--even", default="8", help="highest even harmonic M_e or 'none' (default 8)")
     p.add_argument("--coupling", choices=("fmu", "identity"), default="fmu",
                    help="fmu: the FMU's wake drives the downwash; identity: FGRotor's own (the stock aircraft)")
+    p.add_argument("--rotor", choices=("fgrotor", "blade-element"), default="fgrotor",
+                   help="the main rotor: JSBSim's FGRotor, or the bridge's blade elements in the FMU's inflow")
     p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s]")
     p.set_defaults(execute=run_sim)
 
@@ -40,7 +42,7 @@ def run_sim(args) -> int:
     out = args.out if args.out is not None else Path("results") / "sim" / scenario.name
     opts = RunOptions(out=out, budget_us=args.budget_us, on_miss=args.on_miss, realtime=args.realtime,
                       flightgear=args.flightgear, pilot_udp_port=args.pilot_udp, odd=args.odd, even=even,
-                      mode=args.coupling, duration_s=args.duration)  # fmt: skip
+                      mode=args.coupling, rotor=args.rotor, duration_s=args.duration)  # fmt: skip
     summary = run(scenario, opts)
     print(summary_text(summary, out))
     if "save_error" in summary:

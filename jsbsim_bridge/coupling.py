@@ -64,13 +64,16 @@ def probe_body_m(geom: RotorGeometry) -> dict[str, np.ndarray]:
     return {k: structural_to_body_m(where[k], geom.cg_in) for k in PROBES}
 
 
-def fmu_spec(geom: RotorGeometry, odd: int = 12, even: int | None = 8, step_s: float = 0.001) -> FmuSpec:
-    """The FMU for this aircraft: its radius and rpm, and the three surfaces as probes (hub frame [m])."""
+def fmu_spec(geom: RotorGeometry, odd: int = 12, even: int | None = 8, step_s: float = 0.001, grid_radii: int = 8,
+             grid_azimuths: int = 8) -> FmuSpec:  # fmt: skip
+    """The FMU for this aircraft: its radius and rpm, the three surfaces as probes (hub frame [m]) and the disk
+    grid (the blade-element rotor reads its elements' inflow from it)."""
     frame = frame_of(geom)
     probes = tuple(Probe(name, *(float(c) for c in body_to_hub_point(frame, r))) for name, r in
                    probe_body_m(geom).items())  # fmt: skip
     return FmuSpec(odd=odd, even=even, step_s=step_s, radius_m=geom.radius_ft * FT_M,
-                   default_rotor_speed=geom.nominal_rpm * RPM_RAD_S, probes=probes)  # fmt: skip
+                   default_rotor_speed=geom.nominal_rpm * RPM_RAD_S, probes=probes, grid_radii=grid_radii,
+                   grid_azimuths=grid_azimuths)  # fmt: skip
 
 
 class FmuRotor:
@@ -87,6 +90,9 @@ class FmuRotor:
         if set(self.probe_vrs) != set(PROBES):
             raise BridgeError(f"the FMU {path} lacks the probes {sorted(set(PROBES) - set(self.probe_vrs))}")
         self.step_s = float(self.md.coSimulation.fixedInternalStepSize)
+        disk = next(v for v in self.md.modelVariables if v.name == "disk_inflow")
+        self.n_disk = int(disk.dimensions[0].start) if disk.dimensions else 1
+        self.read_disk = False  # the blade-element coupling reads the disk grid every frame
         self._in = [self.vr[n] for n in FMU_INPUTS]
         self._out = [self.vr[n] for n in FMU_OUTPUTS] + [v for p in PROBES for v in self.probe_vrs[p]]
         ident = self.md.coSimulation.modelIdentifier
@@ -107,17 +113,22 @@ class FmuRotor:
 
     def preview(self, inputs: dict[str, float]) -> dict:
         """In initialisation mode: the FMU's steady state of these inputs (its initial unknowns)."""
-        self._call("fmi3SetFloat64", self.fmu.setFloat64, self._in, [inputs[n] for n in FMU_INPUTS])
+        self._set_inputs(inputs)
         return self.outputs()
 
     def exit_initialization(self, inputs: dict[str, float]) -> dict:
-        self._call("fmi3SetFloat64", self.fmu.setFloat64, self._in, [inputs[n] for n in FMU_INPUTS])
+        self._set_inputs(inputs)
         self._call("fmi3ExitInitializationMode", self.fmu.exitInitializationMode)
         self.initializing = False
         return self.outputs()
 
-    def step(self, t: float, dt: float, inputs: dict[str, float]) -> dict:
+    def _set_inputs(self, inputs: dict) -> None:
         self._call("fmi3SetFloat64", self.fmu.setFloat64, self._in, [inputs[n] for n in FMU_INPUTS])
+        if "tau" in inputs:  # the loads of every odd state (the blade-element rotor), an FMI 3 array
+            self._call("fmi3SetFloat64", self.fmu.setFloat64, [self.vr["tau"]], list(inputs["tau"]))
+
+    def step(self, t: float, dt: float, inputs: dict[str, float]) -> dict:
+        self._set_inputs(inputs)
         try:
             self.fmu.doStep(t, dt)
         except Exception as exc:
@@ -131,6 +142,9 @@ class FmuRotor:
         k = len(FMU_OUTPUTS)
         for i, p in enumerate(PROBES):
             out[p] = tuple(y[k + 3 * i : k + 3 * i + 3])
+        if self.read_disk:  # the induced velocity on the disk grid [m/s, down the shaft] (FMI 3 array)
+            out["disk_inflow"] = self._call("fmi3GetFloat64", self.fmu.getFloat64, [self.vr["disk_inflow"]],
+                                            self.n_disk)  # fmt: skip
         return out
 
     def close(self) -> None:

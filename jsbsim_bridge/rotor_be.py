@@ -48,6 +48,13 @@ import numpy as np
 from .blade_element import airfoil
 
 
+def _cross(a, b) -> np.ndarray:
+    """a × b over the last axis (broadcast): numpy's cross costs ~40 µs a call in its axis handling, this ~4 µs."""
+    a, b = np.asarray(a), np.asarray(b)
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)  # fmt: skip
+
+
 @dataclass(frozen=True)
 class BladeRotorSpec:
     blades: int
@@ -71,9 +78,9 @@ class BladeRotorSpec:
                 raise ValueError(f"{name} = {v!r} must be finite and > 0")
         if self.blades < 1:
             raise ValueError(f"blades = {self.blades!r} must be >= 1")
-        if not (0.0 <= self.hinge_offset_m < self.root_cutout * self.radius_m):
-            raise ValueError(f"hinge_offset_m = {self.hinge_offset_m!r} must be in [0, root cutout "
-                             f"{self.root_cutout * self.radius_m:g} m)")  # fmt: skip
+        if not (0.0 <= self.hinge_offset_m <= self.root_cutout * self.radius_m * (1 + 1e-12)):
+            raise ValueError(f"hinge_offset_m = {self.hinge_offset_m!r} must be in [0, the root cutout "
+                             f"{self.root_cutout * self.radius_m:g} m] (the lifting blade is outboard of it)")
         if self.rotation_sense not in (1.0, -1.0):
             raise ValueError(f"rotation_sense = {self.rotation_sense!r} must be +1 or -1")
 
@@ -120,19 +127,23 @@ class BladeRotor:
         t = -sb * e_r - cb * e_z
         return e_r, e_psi, b, t
 
-    def _evaluate(self, psi0, beta, beta_dot, omega, rho_air, v_air, rates, rates_dot, controls, inflow):
-        """β̈ per blade and the loads at this instant."""
+    def _evaluate(self, psi0, beta, beta_dot, omega, rho_air, v_air, rate_ops, controls, inflow):
+        """β̈ per blade and the loads at this instant.  rate_ops = (Wᵀ, Aᵀ): ω × v = v Wᵀ and ω̇ × v + ω × (ω × v)
+        = v Aᵀ for row vectors v (``_rate_operators``)."""
         sp = self.spec
+        wt, at = rate_ops
         psi_b = psi0 + self._offsets
         e_r, e_psi, b, t = self._frames(psi_b, beta)
         e = sp.hinge_offset_m
         rho = self.rho_m[None, :, None]  # (1, E, 1)
+        cb, sb = np.cos(beta), np.sin(beta)
         # points and their velocity relative to the hub axes (B, E, 3)
         x = e * e_r[:, None, :] + rho * b[:, None, :]
-        bdot = omega * np.cos(beta)[:, None] * e_psi + beta_dot[:, None] * t  # ∂b/∂ψ Ω + ∂b/∂β β̇
+        bdot = omega * cb[:, None] * e_psi + beta_dot[:, None] * t  # ∂b/∂ψ Ω + ∂b/∂β β̇
         xdot = e * omega * e_psi[:, None, :] + rho * bdot[:, None, :]
         w = inflow(self.r_bar, psi_b)  # (B, E) induced velocity down the shaft [m/s]
-        air = v_air[None, None, :] + w[:, :, None] * np.array([0.0, 0.0, 1.0]) - xdot - np.cross(rates, x)
+        air = v_air - xdot - x @ wt  # the air relative to each point, less the induced velocity (below)
+        air[..., 2] += w
         ut = -np.einsum("bek,bk->be", air, e_psi)
         up = -np.einsum("bek,bk->be", air, t)
         th0, th1c, th1s = controls
@@ -141,32 +152,43 @@ class BladeRotor:
         phi = np.arctan2(up, ut)
         cl, cd = airfoil(theta - phi)
         q = 0.5 * rho_air * (ut * ut + up * up) * sp.chord_m * self.dr_m[None, :]
-        fn = q * (cl * np.cos(phi) - cd * np.sin(phi))  # along t (up) [N]
-        fd = q * (cl * np.sin(phi) + cd * np.cos(phi))  # against e_psi [N]
-        f_air = fn[:, :, None] * t[:, None, :] - fd[:, :, None] * e_psi[:, None, :]  # (B, E, 3)
-        m_air_flap = np.sum(self.rho_m[None, :] * fn, axis=1)  # ∫ ρ F·t
+        cphi, sphi = np.cos(phi), np.sin(phi)
+        fn = q * (cl * cphi - cd * sphi)  # along t (up) [N]
+        fd = q * (cl * sphi + cd * cphi)  # against e_psi [N]
+        # per blade: the air force and its first moment along the blade (f_air = fn t − fd e_ψ at every element)
+        fn_sum, fd_sum = fn.sum(axis=1), fd.sum(axis=1)
+        fn_mom, fd_mom = fn @ self.rho_m, fd @ self.rho_m  # ∫ ρ F dρ
+        f_air = fn_sum[:, None] * t - fd_sum[:, None] * e_psi  # (B, 3)
+        f_air_mom = fn_mom[:, None] * t - fd_mom[:, None] * e_psi
         # the flap equation (module docstring)
-        w_x_epsi_t = np.einsum("bk,bk->b", np.cross(rates, e_psi), t)
-        inertia = (omega**2 * np.sin(beta) * np.cos(beta) + 2 * omega * np.cos(beta) * w_x_epsi_t
-                   + np.einsum("bk,bk->b", np.cross(rates_dot, b), t)
-                   + np.einsum("bk,bk->b", np.cross(rates, np.cross(rates, b)), t))  # fmt: skip
-        offset = (omega**2 * np.sin(beta) + 2 * omega * w_x_epsi_t
-                  + np.einsum("bk,bk->b", np.cross(rates_dot, e_r), t)
-                  + np.einsum("bk,bk->b", np.cross(rates, np.cross(rates, e_r)), t))  # fmt: skip
-        beta_ddot = (m_air_flap - sp.flap_spring_nm_rad * beta - e * sp.flap_mass_moment_kgm * offset
+        w_x_epsi_t = np.einsum("bk,bk->b", e_psi @ wt, t)
+        inertia = omega**2 * sb * cb + 2 * omega * cb * w_x_epsi_t + np.einsum("bk,bk->b", b @ at, t)
+        offset = omega**2 * sb + 2 * omega * w_x_epsi_t + np.einsum("bk,bk->b", e_r @ at, t)
+        beta_ddot = (fn_mom - sp.flap_spring_nm_rad * beta - e * sp.flap_mass_moment_kgm * offset
                      - sp.flap_inertia_kgm2 * inertia) / sp.flap_inertia_kgm2  # fmt: skip
         # the blade's ∫ a dm (its S_β part): ρ-weighted b̈ + 2ω×ḃ + ω̇×b + ω×(ω×b)
-        bddot = (-omega**2 * np.cos(beta)[:, None] * e_r - 2 * omega * beta_dot[:, None] * np.sin(beta)[:, None] * e_psi
-                 - beta_dot[:, None] ** 2 * b + beta_ddot[:, None] * t)  # fmt: skip
-        acc = bddot + 2 * np.cross(rates, bdot) + np.cross(rates_dot, b) + np.cross(rates, np.cross(rates, b))
-        f_hinge = f_air.sum(axis=1) - sp.flap_mass_moment_kgm * acc  # what each blade exerts on the hub (B, 3)
-        m_hinge = np.sum(np.cross(rho * b[:, None, :], f_air), axis=1)  # air moment about the hinge (B, 3)
-        e_f = np.cross(b, t)  # the flap axis
+        bddot = (-omega**2 * cb[:, None] * e_r - 2 * omega * (beta_dot * sb)[:, None] * e_psi
+                 - (beta_dot**2)[:, None] * b + beta_ddot[:, None] * t)  # fmt: skip
+        acc = bddot + 2 * bdot @ wt + b @ at
+        f_hinge = f_air - sp.flap_mass_moment_kgm * acc  # what each blade exerts on the hub (B, 3)
+        m_hinge = _cross(b, f_air_mom)  # the air moment about the hinge, Σ ρ b × F (B, 3)
+        e_f = _cross(b, t)  # the flap axis
         m_pass = m_hinge - np.einsum("bk,bk->b", m_hinge, e_f)[:, None] * e_f
-        moment = np.sum(np.cross(e * e_r, f_hinge) + m_pass, axis=0)
-        # torque against the rotation: the rotor turns about −s e_z, so the drag moment along s e_z opposes it
-        torque = float(np.sum(np.cross(x, f_air)[..., 2]) * sp.rotation_sense)
+        moment = np.sum(_cross(e * e_r, f_hinge) + m_pass, axis=0)
+        # torque against the rotation: the rotor turns about −s e_z, so the drag moment along s e_z opposes it;
+        # Σ x × F = e e_r × Σ F + b × Σ ρ F
+        torque = float(np.sum(_cross(e * e_r, f_air)[:, 2] + m_hinge[:, 2]) * sp.rotation_sense)
         return beta_ddot, f_hinge.sum(axis=0), moment, torque, fn, psi_b
+
+    @staticmethod
+    def _rate_operators(rates, rates_dot) -> tuple[np.ndarray, np.ndarray]:
+        """(Wᵀ, Aᵀ) with W = [ω]× and A = [ω̇]× + W²: ω × v = W v, ω̇ × v + ω × (ω × v) = A v."""
+
+        def skew(w):
+            return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+        w = skew(rates)
+        return w.T, (skew(rates_dot) + w @ w).T
 
     # ---- one frame --------------------------------------------------------------------------------------------------
     def step(self, dt: float, omega: float, rho_air: float, v_air_hub, rates_hub, rates_dot_hub, controls,
@@ -183,7 +205,7 @@ class BladeRotor:
         h = dt / n
         force, moment, torque = np.zeros(3), np.zeros(3), 0.0
         fns, psis = [], []
-        args = (omega, rho_air, v, w, wd, controls, inflow)
+        args = (omega, rho_air, v, self._rate_operators(w, wd), controls, inflow)
         for _ in range(n):
             a1, f1, m1, q1, fn1, p1 = self._evaluate(self.psi, self.beta, self.beta_dot, *args)
             beta_p = self.beta + h * self.beta_dot

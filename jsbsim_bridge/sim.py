@@ -22,6 +22,7 @@ import jsbsim
 from .aircraft import DERIVED, derive, rotor_geometry
 from .budget import BudgetMiss, BudgetMonitor
 from .coupling import PROBES, BridgeError, Coupling, FmuRotor, fmu_spec
+from .coupling_be import BladeElementCoupling
 from .rotor_speed import RotorSpeed
 from .scenario import Scenario
 from .trim import trim
@@ -39,6 +40,9 @@ def fmu_step_s(rate_hz: int) -> float:
     return 1.0 / rate_hz
 
 CSV_FLUSH_S = 1.0
+#: the FMU's disk grid for the blade-element rotor (radii × azimuths): its elements' inflow is interpolated from it,
+#: so the azimuths resolve the harmonics the rotor's loads excite (the default 8 would alias them)
+BE_GRID = (10, 24)
 
 STATE_COLUMNS = {
     "h_ft": "position/h-sl-ft", "u_fps": "velocities/u-fps", "v_fps": "velocities/v-fps", "w_fps": "velocities/w-fps",
@@ -63,6 +67,7 @@ class RunOptions:
     odd: int = 12
     even: int | None = 8
     mode: str = "fmu"
+    rotor: str = "fgrotor"  # or "blade-element": the bridge's main rotor (coupling_be) in place of FGRotor's
     duration_s: float | None = None
     fmu_cache: Path = field(default_factory=lambda: Path("build") / "fmu")
     clock_ns: object = time.perf_counter_ns
@@ -103,11 +108,14 @@ def _engine_on(fdm) -> None:
     _checked_set(fdm, "fcs/throttle-cmd-norm", 1.0)
 
 
-def required_power_ftlbf_s(fdm) -> float:
-    """What both rotors take from the transmission: Q_main Ω + Q_tail Ω_tail (FGRotor's torques) [ft·lbf/s]."""
+def required_power_ftlbf_s(fdm, coupling=None) -> float:
+    """What both rotors take from the transmission: Q_main Ω + Q_tail Ω_tail [ft·lbf/s] (FGRotor's torques, or
+    the blade-element rotor's for the main rotor)."""
     rpm = RPM_RAD_S
-    return (fdm["propulsion/engine/torque-lbsft"] * fdm["propulsion/engine/rotor-rpm"] * rpm
-            + fdm["propulsion/engine[1]/torque-lbsft"] * fdm["propulsion/engine[1]/rotor-rpm"] * rpm)  # fmt: skip
+    tail = fdm["propulsion/engine[1]/torque-lbsft"] * fdm["propulsion/engine[1]/rotor-rpm"] * rpm
+    if isinstance(coupling, BladeElementCoupling):
+        return coupling.main_rotor_power_ftlbf_s() + tail
+    return fdm["propulsion/engine/torque-lbsft"] * fdm["propulsion/engine/rotor-rpm"] * rpm + tail
 
 
 def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
@@ -119,22 +127,29 @@ def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
     """
     geom = rotor_geometry()
     ic = scenario.initial
-    fdm = make_fdm(derive(workdir, fixed_rpm=True), scenario.rate_hz)
+    if opts.rotor == "blade-element" and opts.mode != "fmu":
+        raise BridgeError("the blade-element rotor needs the FMU's inflow (--coupling fmu)")
+    fdm = make_fdm(derive(workdir, fixed_rpm=True, rotor=opts.rotor), scenario.rate_hz)
     _checked_set(fdm, "ic/h-sl-ft", ic.altitude_ft)
     fdm.run_ic()
     _checked_set(fdm, "propulsion/engine/x-rpm-dict", geom.nominal_rpm * geom.gear_ratio)
     _engine_on(fdm)
     fmu = None
     if opts.mode == "fmu":
-        spec = fmu_spec(geom, odd=opts.odd, even=opts.even, step_s=fmu_step_s(scenario.rate_hz))
+        grid = BE_GRID if opts.rotor == "blade-element" else (8, 8)
+        spec = fmu_spec(geom, odd=opts.odd, even=opts.even, step_s=fmu_step_s(scenario.rate_hz), grid_radii=grid[0],
+                        grid_azimuths=grid[1])  # fmt: skip
         fmu = FmuRotor(cached_fmu(spec, opts.fmu_cache))
-    coupling = Coupling(fdm, fmu, geom, mode=opts.mode)
+    if opts.rotor == "blade-element":
+        coupling = BladeElementCoupling(fdm, fmu, geom, opts.odd, opts.even, BE_GRID, 1.0 / scenario.rate_hz)
+    else:
+        coupling = Coupling(fdm, fmu, geom, mode=opts.mode)
     coupling.begin_trim()
     result = trim(fdm, coupling, ic.altitude_ft, ic.speed_kt, ic.heading_deg, ic.climb_fpm)
     rotor = None
     if not scenario.fixed_rpm:
         rotor = RotorSpeed(geom.polar_moment_slugft2, geom.nominal_rpm * RPM_RAD_S, geom.engine_power_hp)
-        rotor.trim(required_power_ftlbf_s(fdm))
+        rotor.trim(required_power_ftlbf_s(fdm, coupling))
     if scenario.afcs:  # attitude hold about the trimmed attitude (the ah1s AFCS)
         # theta and phi through trim_control's manual inputs: it writes ap/afcs/{theta,phi}-trim-rad every frame
         _checked_set(fdm, "ap/afcs/manual/theta-trim-rad", result.theta_rad)
@@ -158,7 +173,7 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
                            opts.on_miss or scenario.on_miss, clock_ns=opts.clock_ns)  # fmt: skip
     duration = opts.duration_s if opts.duration_s is not None else scenario.duration_s
     dt = 1.0 / scenario.rate_hz
-    summary: dict = {"scenario": scenario.name, "rate_hz": scenario.rate_hz, "coupling": opts.mode,
+    summary: dict = {"scenario": scenario.name, "rate_hz": scenario.rate_hz, "coupling": opts.mode, "rotor": opts.rotor,
                      "truncation": [opts.odd, opts.even]}  # fmt: skip
     sender = FlightGearSender(*parse_host_port(opts.flightgear)) if opts.flightgear else None
     pilot = PilotInputReceiver(opts.pilot_udp_port) if opts.pilot_udp_port is not None else None
@@ -216,7 +231,7 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
                     raise BridgeError(f"JSBSim terminated: fdm.run() returned false at t = {t:.4f} s")
                 if rotor is not None:  # the rotor speed for the next frame (rotor_speed.py)
                     try:
-                        omega = rotor.step(dt, required_power_ftlbf_s(fdm))
+                        omega = rotor.step(dt, required_power_ftlbf_s(fdm, coupling))
                     except ValueError as exc:
                         raise BridgeError(f"rotor speed at t = {t:.4f} s: {exc}") from None
                     nodes_rpm.set_double_value(omega / RPM_RAD_S * geom.gear_ratio)

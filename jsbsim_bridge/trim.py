@@ -67,13 +67,16 @@ def residual(fdm, coupling, x, ic: dict) -> np.ndarray:
     for prop, v in zip(TRIM_CONTROLS, x[:4], strict=True):
         fdm[prop] = float(v)
     fdm.suspend_integration()
+    average = getattr(coupling, "residual_frames", 1)  # a blade-element rotor's 2/rev: a revolution's mean
+    r = np.zeros(len(RESIDUALS))
     try:
-        for _ in range(SETTLE_FRAMES):
+        for k in range(SETTLE_FRAMES):
             coupling.trim_frame()
             fdm.run()
+            if k >= SETTLE_FRAMES - average:
+                r += np.array([fdm[p] for p in RESIDUALS]) / average
     finally:
         fdm.resume_integration()
-    r = np.array([fdm[p] for p in RESIDUALS])
     r[3:] *= ANGULAR_ARM_FT
     return r
 

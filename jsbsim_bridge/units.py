@@ -61,7 +61,8 @@ def _rot(frame: HubFrame) -> tuple[float, float]:
     return math.cos(frame.shaft_tilt_rad), math.sin(frame.shaft_tilt_rad)
 
 
-def _to_hub(frame: HubFrame, v) -> tuple[float, float, float]:
+def body_to_hub_vector(frame: HubFrame, v) -> tuple[float, float, float]:
+    """A free vector (velocity, rate, force) from body to hub axes."""
     c, s = _rot(frame)  # body_to_hub = [[c, 0, s], [0, 1, 0], [−s, 0, c]]
     return (c * v[0] + s * v[2], v[1], -s * v[0] + c * v[2])
 
@@ -82,7 +83,8 @@ def air_velocity_at_point_body(v_aero_body_fps, omega_body_rad_s, r_body_m) -> t
 
 def freestream_hub(frame: HubFrame, v_aero_body_fps, omega_body_rad_s) -> tuple[float, float, float]:
     """The FMU's ``freestream_x/y/z`` [m/s]: the air relative to the hub, hub axes."""
-    return _to_hub(frame, air_velocity_at_point_body(v_aero_body_fps, omega_body_rad_s, frame.hub_from_cg_body_m))
+    air = air_velocity_at_point_body(v_aero_body_fps, omega_body_rad_s, frame.hub_from_cg_body_m)
+    return body_to_hub_vector(frame, air)
 
 
 def hub_to_body(frame: HubFrame, v_hub) -> tuple[float, float, float]:

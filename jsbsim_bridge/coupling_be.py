@@ -1,0 +1,196 @@
+"""The blade-element main rotor in place of FGRotor (``rotor-inflow sim --rotor blade-element``).
+
+Per frame, before ``fdm.run()``: the aircraft's state → the blades advanced over the frame (``rotor_be``) with the
+inflow the FMU gave at the end of the last frame, at every element (its disk grid, interpolated) → the hub's force
+and moment into ``bridge/rotor-*`` (applied at the hub by ``<external_reactions>``; FGRotor's main rotor is shrunk
+out of the way, ``aircraft.FGROTOR_SHRINK``) → the elements' normal forces projected onto τ (THEORY 2.3, every odd
+state) → the FMU stepped with that τ (its thrust and moment inputs zero) → its disk grid for the next frame.
+
+Controls: FGRotor's own inputs, ``propulsion/engine/{collective,lateral,longitudinal}-ctrl-rad``, which the ah1s FCS
+writes.  FGRotor tilts its tip-path plane by them, b1 = lateral to the right and a1 = longitudinal forward (measured
+on the stock model); a blade flapping at resonance lags its cyclic pitch by 90° (tests/test_rotor_be.py), so the
+same tilts take θ_1c = −s · lateral and θ_1s = −longitudinal (θ = θ_0 + θ_1c cos ψ + θ_1s sin ψ, ψ from the tail in
+the rotation direction, s the rotation sense).  θ_0 = collective at the root, with FGRotor's linear twist.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from inflow_core.legendre import radial_shape_phi
+from inflow_core.model import FiniteStateModel
+
+from .aircraft import ROTOR_FORCE_PROPERTIES, ROTOR_MOMENT_PROPERTIES, RotorGeometry
+from .coupling import BridgeError, Coupling, FmuRotor
+from .rotor_be import BladeRotor, BladeRotorSpec, HubLoads
+from .units import FT_M, LBF_N, LBFFT_NM, RPM_RAD_S, SLUG_FT3_KG_M3, body_to_hub_vector, freestream_hub, hub_to_body
+
+SLUGFT2_KGM2 = 14.593903 * FT_M * FT_M  # [kg m² per slug ft²]
+SLUGFT_KGM = 14.593903 * FT_M  # [kg m per slug ft]
+
+
+def rotor_spec(geom: RotorGeometry) -> BladeRotorSpec:
+    """The AH-1S main rotor from the installed files, SI (FGRotor's geometry; the section is NACA 0012)."""
+    return BladeRotorSpec(
+        blades=geom.blades, radius_m=geom.radius_ft * FT_M, chord_m=geom.chord_ft * FT_M, twist_rad=geom.twist_rad,
+        hinge_offset_m=geom.hinge_offset_ft * FT_M, flap_inertia_kgm2=geom.flap_inertia_slugft2 * SLUGFT2_KGM2,
+        flap_mass_moment_kgm=geom.blade_mass_moment_slugft * SLUGFT_KGM,
+    )  # fmt: skip
+
+
+class TauProjection:
+    """τ of the odd states from element normal forces at any blade azimuths (THEORY 2.3, the same sums as
+    ``FiniteStateModel.tau_from_blade_forces``), in the FMU's ``tau`` order: odd cosine states, then odd sine."""
+
+    def __init__(self, model: FiniteStateModel, r_bar: np.ndarray) -> None:
+        rows, ms, trig_sin = [], [], []
+        for sset, is_sin in ((model.cos, False), (model.sin, True)):
+            for m, n in sset.states[: sset.n_odd]:
+                w = 1.0 / (2.0 * math.pi) if m == 0 else 1.0 / math.pi
+                rows.append(0.5 * w * radial_shape_phi(m, n, r_bar))
+                ms.append(m)
+                trig_sin.append(is_sin)
+        self.phi = np.array(rows)  # (K, E)
+        self.m = np.array(ms, dtype=float)
+        self.is_sin = np.array(trig_sin)
+
+    def __call__(self, forces: np.ndarray, psi: np.ndarray, scale: float) -> np.ndarray:
+        """forces (S, B, E) [N] at azimuths psi (S, B) [rad], averaged over the S samples; scale = ρΩ²R⁴ [N]."""
+        g = np.einsum("sbe,ke->sbk", forces, self.phi)
+        arg = psi[:, :, None] * self.m[None, None, :]
+        trig = np.where(self.is_sin[None, None, :], np.sin(arg), np.cos(arg))
+        return np.sum(trig * g, axis=(0, 1)) / (forces.shape[0] * scale)
+
+
+class DiskGridInflow:
+    """The FMU's disk grid (equal-area radii × azimuths from the tail toward starboard, radius major) as inflow at
+    blade elements: linear in radius (held at the end radii) and periodic-linear in azimuth."""
+
+    def __init__(self, radii: int, azimuths: int, rotation_sense: float) -> None:
+        self.r = np.sqrt((np.arange(radii) + 0.5) / radii)
+        self.n_psi = azimuths
+        self.sense = rotation_sense
+        self.w = np.zeros((radii, azimuths))
+
+    def update(self, disk_inflow) -> None:
+        w = np.asarray(disk_inflow, dtype=float).reshape(self.r.size, self.n_psi)
+        if not np.all(np.isfinite(w)):
+            raise BridgeError("the FMU's disk inflow is not finite")
+        self.w = w
+
+    def __call__(self, r_bar: np.ndarray, psi_blades: np.ndarray) -> np.ndarray:
+        psi_hub = np.mod(self.sense * psi_blades, 2.0 * math.pi)  # the grid's azimuth turns toward starboard
+        u = psi_hub / (2.0 * math.pi / self.n_psi)
+        j = np.floor(u).astype(int) % self.n_psi
+        f = (u - np.floor(u))[:, None]
+        ri = np.clip(np.searchsorted(self.r, r_bar) - 1, 0, self.r.size - 2)
+        g = np.clip((r_bar - self.r[ri]) / (self.r[ri + 1] - self.r[ri]), 0.0, 1.0)[None, :]
+        w0 = (1 - g) * self.w[ri][:, j].T + g * self.w[ri + 1][:, j].T  # (B, E) at the lower azimuth
+        j1 = (j + 1) % self.n_psi
+        w1 = (1 - g) * self.w[ri][:, j1].T + g * self.w[ri + 1][:, j1].T
+        return (1 - f) * w0 + f * w1
+
+
+class BladeElementCoupling(Coupling):
+    """``Coupling`` with the main rotor's loads from the blade elements (module docstring)."""
+
+    def __init__(self, fdm, fmu: FmuRotor, geom: RotorGeometry, odd: int, even: int | None, grid: tuple[int, int],
+                 frame_dt: float, rotation_sense: float = 1.0, substep_deg: float = 5.0) -> None:  # fmt: skip
+        super().__init__(fdm, fmu, geom, mode="fmu")
+        if "tau" not in fmu.vr:
+            raise BridgeError(f"the FMU {fmu.path} has no tau input; the blade-element rotor needs it")
+        fmu.read_disk = True
+        self.spec = rotor_spec(geom)
+        self.rotor = BladeRotor(self.spec, math.radians(substep_deg))
+        self.projection = TauProjection(FiniteStateModel(odd, even), self.rotor.r_bar)
+        self.inflow = DiskGridInflow(*grid, rotation_sense)
+        self.sense = rotation_sense
+        self.frame_dt = frame_dt
+        pm = fdm.get_property_manager()
+
+        def node(name):
+            n = pm.get_node(name, False)
+            if n is None:
+                raise BridgeError(f"JSBSim has no property {name!r}")
+            return n
+
+        self.ctrl = [node(f"propulsion/engine/{c}-ctrl-rad") for c in ("collective", "lateral", "longitudinal")]
+        self.pqr_dot = [node(f"accelerations/{c}dot-rad_sec2") for c in "pqr"]
+        self.force_nodes = [node(p) for p in ROTOR_FORCE_PROPERTIES]
+        self.moment_nodes = [node(p) for p in ROTOR_MOMENT_PROPERTIES]
+        self.tau = np.zeros(self.projection.m.size)
+        #: the frames' τ over the last revolution: a 2-bladed rotor's loads turn with it (their m = 2, 4, ...
+        #: harmonics rotate at 2Ω); a steady state of one frame's frozen pattern is not the rotor's, so the trim's
+        #: steady inflow is that of the revolution's mean (in flight the FMU steps through the rotating loads)
+        self._tau_history: list[np.ndarray] = []
+        self.rev_frames = max(1, math.ceil(2.0 * math.pi / (geom.nominal_rpm * RPM_RAD_S * frame_dt)))
+        #: the trim reads the body accelerations averaged over a revolution of frames (the hub loads of two
+        #: blades have a 2/rev part that one frame's value would alias into the residual)
+        self.residual_frames = self.rev_frames
+        self.loads: HubLoads | None = None
+
+    def controls(self) -> tuple[float, float, float]:
+        """(θ_0, θ_1c, θ_1s) [rad] from FGRotor's control inputs (module docstring)."""
+        col, lat, lon = (n.get_double_value() for n in self.ctrl)
+        return col, -self.sense * lat, -lon
+
+    def _rotor_step(self, dt: float) -> None:
+        n = self.nodes
+        uvw = [x.get_double_value() for x in n.uvw]
+        pqr = [x.get_double_value() for x in n.pqr]
+        omega = n.rpm.get_double_value() * RPM_RAD_S
+        rho = n.rho.get_double_value() * SLUG_FT3_KG_M3
+        v_hub = freestream_hub(self.frame_hub, uvw, pqr)
+        rates = body_to_hub_vector(self.frame_hub, pqr)
+        rates_dot = body_to_hub_vector(self.frame_hub, [x.get_double_value() for x in self.pqr_dot])
+        loads = self.rotor.step(dt, omega, rho, v_hub, rates, rates_dot, self.controls(), self.inflow)
+        force_b = hub_to_body(self.frame_hub, loads.force)
+        moment_b = hub_to_body(self.frame_hub, loads.moment)
+        for node, v in zip(self.force_nodes, force_b, strict=True):
+            node.set_double_value(v / LBF_N)
+        for node, v in zip(self.moment_nodes, moment_b, strict=True):
+            node.set_double_value(v / LBFFT_NM)
+        scale = rho * omega**2 * self.spec.radius_m**4
+        self.tau = self.projection(loads.normal_forces, loads.psi_blades, scale)
+        self._tau_history = [*self._tau_history[len(self._tau_history) + 1 - self.rev_frames :], self.tau]
+        self.loads = loads
+
+    def revolution_tau(self) -> np.ndarray:
+        return np.mean(self._tau_history, axis=0) if self._tau_history else self.tau
+
+    def fmu_inputs(self, tau=None) -> dict:
+        """The FMU's inputs: the flight state as ``Coupling``; the loads as τ alone (no thrust or moment inputs)."""
+        d = super().fmu_inputs()
+        d.update(thrust=0.0, roll_moment=0.0, pitch_moment=0.0)
+        d["tau"] = self.tau if tau is None else tau
+        return d
+
+    def _after_fmu(self) -> None:
+        self.inflow.update(self.last["disk_inflow"])
+        self._write()
+
+    def trim_frame(self) -> None:
+        """A settling frame of the trim: the blades advance (their flapping settles), the FMU gives the steady
+        inflow of their loads."""
+        self._rotor_step(self.frame_dt)
+        self.last = self.fmu.preview(self.fmu_inputs(self.revolution_tau()))
+        self._after_fmu()
+
+    def start(self) -> None:
+        self.last = self.fmu.exit_initialization(self.fmu_inputs(self.revolution_tau()))
+        self._after_fmu()
+
+    def frame(self, t: float, dt: float) -> dict:
+        self._rotor_step(dt)
+        self.last = self.fmu.step(t, dt, self.fmu_inputs())
+        self._after_fmu()
+        return self.last
+
+    def main_rotor_power_ftlbf_s(self) -> float:
+        """Q Ω of the blade-element rotor [ft·lbf/s] (0 before its first frame)."""
+        if self.loads is None:
+            return 0.0
+        omega = self.nodes.rpm.get_double_value() * RPM_RAD_S
+        return self.loads.torque_nm * omega / LBFFT_NM
