@@ -108,6 +108,8 @@ class BladeElementCoupling(Coupling):
         self.inflow = DiskGridInflow(*grid, rotation_sense)
         self.sense = rotation_sense
         self.frame_dt = frame_dt
+        self.mixing = np.eye(2)  # cyclic (FGRotor's tilts) → (θ_1c, θ_1s): identified in begin_trim
+        self.cyclic_offset = np.zeros(2)  # added to the cyclic inputs by refine_mixing only
         pm = fdm.get_property_manager()
 
         def node(name):
@@ -121,20 +123,90 @@ class BladeElementCoupling(Coupling):
         self.force_nodes = [node(p) for p in ROTOR_FORCE_PROPERTIES]
         self.moment_nodes = [node(p) for p in ROTOR_MOMENT_PROPERTIES]
         self.tau = np.zeros(self.projection.m.size)
-        #: the frames' τ over the last revolution: a 2-bladed rotor's loads turn with it (their m = 2, 4, ...
-        #: harmonics rotate at 2Ω); a steady state of one frame's frozen pattern is not the rotor's, so the trim's
-        #: steady inflow is that of the revolution's mean (in flight the FMU steps through the rotating loads)
+        #: the frames' τ over the last blade passage (2π/N_b of azimuth, 11 frames at 120 Hz): the loads of N_b
+        #: blades sit at N_b azimuths that turn with the rotor, so their τ has a part at N_b Ω (for two blades the
+        #: m = 2, 4, ... harmonics of a pattern fixed to the blades).  The FMU is given their mean over a blade
+        #: passage, in the trim and in flight alike: the loading of the disk the blades sweep, the blades' own
+        #: near field left out.  With the instantaneous τ the trim (the steady state of a frozen pattern) and the
+        #: flight disagreed: a hover trimmed on instantaneous τ climbed at 1.3 ft/s² from the start.
         self._tau_history: list[np.ndarray] = []
-        self.rev_frames = max(1, math.ceil(2.0 * math.pi / (geom.nominal_rpm * RPM_RAD_S * frame_dt)))
-        #: the trim reads the body accelerations averaged over a revolution of frames (the hub loads of two
-        #: blades have a 2/rev part that one frame's value would alias into the residual)
-        self.residual_frames = self.rev_frames
+        omega0 = geom.nominal_rpm * RPM_RAD_S
+        self.passage_frames = max(1, round(2.0 * math.pi / (geom.blades * omega0 * frame_dt)))
+        self.rev_frames = max(1, math.ceil(2.0 * math.pi / (omega0 * frame_dt)))
+        #: the trim reads the body accelerations averaged over four revolutions of frames, Hann-weighted (the hub
+        #: loads of two blades have a 2/rev part that one frame's value would alias into the residual; trim.py)
+        self.residual_frames = 4 * self.rev_frames
+        #: trim frames per evaluation: the coning settles with a time constant of about 0.15 s and the inflow with
+        #: the revolution mean behind it; 2 s leaves the residual's history below its tolerance (trim.py)
+        self.settle_frames = max(int(round(2.0 / frame_dt)), 2 * self.rev_frames)
         self.loads: HubLoads | None = None
 
     def controls(self) -> tuple[float, float, float]:
-        """(θ_0, θ_1c, θ_1s) [rad] from FGRotor's control inputs (module docstring)."""
+        """(θ_0, θ_1c, θ_1s) [rad] from FGRotor's control inputs (module docstring) through the cyclic mixing."""
         col, lat, lon = (n.get_double_value() for n in self.ctrl)
-        return col, -self.sense * lat, -lon
+        c, s = self.mixing @ (np.array([-self.sense * lat, -lon]) + self.cyclic_offset)
+        return col, float(c), float(s)
+
+    def refine_mixing(self, evaluate, step_rad: float = 0.002) -> np.ndarray:
+        """Decouple the cyclic in the aircraft: ``evaluate()`` gives the weighted body accelerations of the settled
+        aircraft (trim.residual at the trim point); with each cyclic input offset in turn, J = ∂(ṗ, q̇)/∂(c, s),
+        and the mixing becomes K J⁻¹ diag(J), so that each input moves its own axis only (FGRotor's behaviour).
+        The rotor alone (``identify_mixing``) leaves 17° of coupling in the aircraft: the hub force acts 6.5 ft
+        above the CG and the body's roll inertia is 5.5 times below its pitch inertia."""
+        base = evaluate()[3:5]
+        jac = np.zeros((2, 2))
+        for j in range(2):
+            self.cyclic_offset = np.zeros(2)
+            self.cyclic_offset[j] = step_rad
+            jac[:, j] = (evaluate()[3:5] - base) / step_rad
+        self.cyclic_offset = np.zeros(2)
+        jac[0] *= -self.sense  # a positive lateral input (c > 0) rolls left for s = +1: make the diagonal positive
+        if abs(np.linalg.det(jac)) < 1e-12 * np.max(np.abs(jac)) ** 2:
+            raise BridgeError(f"the aircraft's cyclic response is singular: {jac.tolist()}")
+        self.mixing = self.mixing @ np.linalg.inv(jac) @ np.diag(np.diag(jac))
+        return self.mixing
+
+    def begin_trim(self, rotation_sense: float = 1.0) -> None:
+        super().begin_trim(rotation_sense)
+        self.mixing = self.identify_mixing()
+
+    def identify_mixing(self, collective_rad: float = 0.27, cyclic_rad: float = 0.01) -> np.ndarray:
+        """The cyclic mixing that gives the hub moments FGRotor's axes: a lateral input rolls, a longitudinal one
+        pitches, with the on-axis gains the rotor has.
+
+        A blade on an offset hinge flaps above resonance (ν² = 1 + e S_β/I_β = 1.2 for the AH-1S), so its
+        response lags the cyclic pitch by less than 90° (27° less here), and the inflow's first harmonics turn it
+        further (10–13° in hover): a pure input then moves the other axis too.  FGRotor, on whose inputs the ah1s
+        FCS and AFCS were tuned, has no such coupling; designers remove the static part with the swashplate phase
+        and mixing.  Measured here on the rotor with the FMU's steady inflow (its initialisation mode): hover at
+        the nominal speed, each of the two cyclic inputs alone, the hub moment after 3 s; the mixing is
+        K = G⁻¹ diag(G) with G the 2 × 2 gain from the (90°-lag) inputs to (−M_x, M_y)."""
+        omega = self.geom.nominal_rpm * RPM_RAD_S
+        rho = 1.225
+        gains = np.zeros((2, 2))
+        for j in range(2):
+            rotor = BladeRotor(self.spec, self.rotor.substep_rad)
+            inflow = DiskGridInflow(self.inflow.r.size, self.inflow.n_psi, self.sense)
+            cyc = np.zeros(2)
+            cyc[j] = cyclic_rad
+            taus: list[np.ndarray] = []
+            moments = []
+            for k in range(int(round(3.0 / self.frame_dt))):
+                loads = rotor.step(self.frame_dt, omega, rho, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+                                   (collective_rad, *cyc), inflow)  # fmt: skip
+                taus = [*taus[len(taus) + 1 - self.passage_frames :],
+                        self.projection(loads.normal_forces, loads.psi_blades, rho * omega**2 * self.spec.radius_m**4)]
+                out = self.fmu.preview({"rotor_speed": omega, "air_density": rho, "freestream_x": 0.0,
+                                        "freestream_y": 0.0, "freestream_z": 0.0, "thrust": 0.0, "roll_moment": 0.0,
+                                        "pitch_moment": 0.0, "tau": np.mean(taus, axis=0)})  # fmt: skip
+                inflow.update(out["disk_inflow"])
+                if k >= int(round(2.0 / self.frame_dt)):
+                    moments.append(loads.moment[:2])
+            m = np.mean(moments, axis=0)
+            gains[:, j] = (-self.sense * m[0], m[1])  # roll left for θ_1c > 0 (s = +1), nose up for θ_1s > 0
+        if abs(np.linalg.det(gains)) < 1e-12 * np.max(np.abs(gains)) ** 2:
+            raise BridgeError(f"the rotor's cyclic gains are singular: {gains.tolist()}")
+        return np.linalg.inv(gains) @ np.diag(np.diag(gains))  # G K = diag(G)
 
     def _rotor_step(self, dt: float) -> None:
         n = self.nodes
@@ -154,32 +226,39 @@ class BladeElementCoupling(Coupling):
             node.set_double_value(v / LBFFT_NM)
         scale = rho * omega**2 * self.spec.radius_m**4
         self.tau = self.projection(loads.normal_forces, loads.psi_blades, scale)
-        self._tau_history = [*self._tau_history[len(self._tau_history) + 1 - self.rev_frames :], self.tau]
+        self._tau_history = [*self._tau_history[len(self._tau_history) + 1 - self.passage_frames :], self.tau]
         self.loads = loads
 
-    def revolution_tau(self) -> np.ndarray:
+    def passage_tau(self) -> np.ndarray:
+        """τ averaged over the last blade passage (the FMU's input; see ``_tau_history``)."""
         return np.mean(self._tau_history, axis=0) if self._tau_history else self.tau
 
     def fmu_inputs(self, tau=None) -> dict:
         """The FMU's inputs: the flight state as ``Coupling``; the loads as τ alone (no thrust or moment inputs)."""
         d = super().fmu_inputs()
         d.update(thrust=0.0, roll_moment=0.0, pitch_moment=0.0)
-        d["tau"] = self.tau if tau is None else tau
+        d["tau"] = self.passage_tau() if tau is None else tau
         return d
 
     def _after_fmu(self) -> None:
         self.inflow.update(self.last["disk_inflow"])
         self._write()
 
+    def begin_settle(self) -> None:
+        """Before each trim evaluation: the blades back to azimuth 0 (their flapping kept), so that the
+        evaluation is a function of the controls alone: the residual's mean over a revolution of whole frames
+        (22.2 frames a revolution at 120 Hz) keeps a part of the 2/rev that depends on the phase it ends at."""
+        self.rotor.psi = 0.0
+
     def trim_frame(self) -> None:
         """A settling frame of the trim: the blades advance (their flapping settles), the FMU gives the steady
         inflow of their loads."""
         self._rotor_step(self.frame_dt)
-        self.last = self.fmu.preview(self.fmu_inputs(self.revolution_tau()))
+        self.last = self.fmu.preview(self.fmu_inputs(self.passage_tau()))
         self._after_fmu()
 
     def start(self) -> None:
-        self.last = self.fmu.exit_initialization(self.fmu_inputs(self.revolution_tau()))
+        self.last = self.fmu.exit_initialization(self.fmu_inputs(self.passage_tau()))
         self._after_fmu()
 
     def frame(self, t: float, dt: float) -> dict:

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import jsbsim
+import numpy as np
 
 from .aircraft import DERIVED, derive, rotor_geometry
 from .budget import BudgetMiss, BudgetMonitor
@@ -25,6 +26,7 @@ from .coupling import PROBES, BridgeError, Coupling, FmuRotor, fmu_spec
 from .coupling_be import BladeElementCoupling
 from .rotor_speed import RotorSpeed
 from .scenario import Scenario
+from .trim import residual as trim_residual
 from .trim import trim
 from .units import FT_M, RPM_RAD_S
 
@@ -146,6 +148,12 @@ def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
         coupling = Coupling(fdm, fmu, geom, mode=opts.mode)
     coupling.begin_trim()
     result = trim(fdm, coupling, ic.altitude_ft, ic.speed_kt, ic.heading_deg, ic.climb_fpm)
+    if isinstance(coupling, BladeElementCoupling):  # decouple the cyclic at the trim point, then trim again
+        x = np.array([*result.controls, result.theta_rad, result.phi_rad])
+        ic_d = {"altitude_ft": ic.altitude_ft, "speed_kt": ic.speed_kt, "heading_deg": ic.heading_deg,
+                "climb_fpm": ic.climb_fpm}  # fmt: skip
+        coupling.refine_mixing(lambda: trim_residual(fdm, coupling, x, ic_d))
+        result = trim(fdm, coupling, ic.altitude_ft, ic.speed_kt, ic.heading_deg, ic.climb_fpm, x0=x)
     rotor = None
     if not scenario.fixed_rpm:
         rotor = RotorSpeed(geom.polar_moment_slugft2, geom.nominal_rpm * RPM_RAD_S, geom.engine_power_hp)
