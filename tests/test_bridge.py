@@ -113,6 +113,7 @@ def test_cli_exit_code_and_budget_override(tmp_path, fmu_cache, monkeypatch, cap
     class Args:
         scenario, out, budget_us, on_miss, realtime = "hover", tmp_path, 0.001, "fail", False
         flightgear, pilot_udp, odd, even, coupling, duration = None, None, 4, "2", "fmu", 0.5
+        rotor = "fgrotor"
 
     assert run_sim(Args) == 1
     assert "budget miss" in capsys.readouterr().out
