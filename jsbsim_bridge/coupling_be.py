@@ -10,7 +10,12 @@ Controls: FGRotor's own inputs, ``propulsion/engine/{collective,lateral,longitud
 writes.  FGRotor tilts its tip-path plane by them, b1 = lateral to the right and a1 = longitudinal forward (measured
 on the stock model); a blade flapping at resonance lags its cyclic pitch by 90° (tests/test_rotor_be.py), so the
 same tilts take θ_1c = −s · lateral and θ_1s = −longitudinal (θ = θ_0 + θ_1c cos ψ + θ_1s sin ψ, ψ from the tail in
-the rotation direction, s the rotation sense).  θ_0 = collective at the root, with FGRotor's linear twist.
+the rotation direction, s the rotation sense), through a 2 × 2 cyclic mixing that removes the offset hinge's and
+the inflow's cross-coupling (``identify_mixing``, ``refine_mixing``).  θ_0 = collective at the root, with FGRotor's
+linear twist.
+
+What is not yet right (README): the two-bladed rotor on the data's 15 % hinge offset shakes the body at 2/rev, and
+with the AFCS tuned on FGRotor a hover does not hold.
 """
 
 from __future__ import annotations
