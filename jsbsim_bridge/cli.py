@@ -23,6 +23,25 @@ def register(sub) -> None:
                    help="the main rotor: JSBSim's FGRotor, or the bridge's blade elements in the FMU's inflow")
     p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s]")
     p.set_defaults(execute=run_sim)
+    c = sub.add_parser("compare", help="plot several sim runs against each other (their output folders)")
+    c.add_argument("runs", nargs="+", metavar="LABEL=FOLDER", help="a label and a run's output folder")
+    c.add_argument("--out", type=Path, required=True, help="the PNG to write")
+    c.set_defaults(execute=run_compare)
+
+
+def run_compare(args) -> int:
+    from inflow_core.errors import InflowConfigError
+
+    from .plots import compare_runs
+
+    runs = {}
+    for item in args.runs:
+        label, sep, folder = item.partition("=")
+        if not sep or not label or not (Path(folder) / "frames.csv").is_file():
+            raise InflowConfigError(f"{item!r}: expected LABEL=FOLDER with FOLDER/frames.csv from rotor-inflow sim")
+        runs[label] = Path(folder)
+    print(compare_runs(runs, args.out))
+    return 0
 
 
 def run_sim(args) -> int:

@@ -77,3 +77,35 @@ def write_plots(frames_csv: Path, budget, out: Path) -> list[Path]:
     ax.set_xlabel("inflow step [µs]"); ax.set_ylabel("frames")  # noqa: E702
     save(fig, "timing_histogram.png")
     return paths
+
+
+COMPARED = (("u_fps", "u [ft/s]"), ("v_fps", "v [ft/s]"), ("w_fps", "w [ft/s]"), ("phi_deg", "φ [°]"),
+            ("theta_deg", "θ [°]"), ("psi_deg", "ψ [°]"), ("p_rps", "p [rad/s]"), ("q_rps", "q [rad/s]"),
+            ("lambda_0", "λ_0 [-]"))  # fmt: skip
+
+
+def compare_runs(runs: dict[str, Path], out: Path) -> Path:
+    """One figure of the body velocities, attitudes, rates and the FMU's λ_0 of several runs (their frames.csv
+    folders by label): ``rotor-inflow sim ... --rotor fgrotor`` against ``--rotor blade-element``, say."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    data = {label: _read(Path(folder) / "frames.csv") for label, folder in runs.items()}
+    fig, axes = plt.subplots(3, 3, figsize=(12, 8), sharex=True)
+    for ax, (key, name) in zip(axes.ravel(), COMPARED, strict=True):
+        for label, d in data.items():
+            if d and key in d and d["t_s"].size:
+                y = (d[key] + 180.0) % 360.0 - 180.0 if key == "psi_deg" else d[key]  # heading about 0, no wrap
+                ax.plot(d["t_s"], y, label=label)
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

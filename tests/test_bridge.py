@@ -272,3 +272,20 @@ def test_output_disk_full_stops_cleanly(tmp_path, fmu_cache, monkeypatch):
     assert "No space left on device" in summary["exit_reason"] and summary["exit_reason"].startswith("error: writing")
     assert summary["frames"] == 40  # frames 0 … 39 recorded (the header is row 0) before the failing write
     assert _frames(tmp_path)["t_s"].size == 40
+
+
+def test_compare_plots_runs_and_refuses_a_folder_without_frames(tmp_path, capsys):
+    """``rotor-inflow compare fgrotor=A blade-element=B --out X.png``: one figure from the runs' frames.csv."""
+    from inflow_core.cli import main
+
+    for name, slope in (("a", 0.0), ("b", 1.0)):
+        folder = tmp_path / name
+        folder.mkdir()
+        cols = ("t_s", "u_fps", "v_fps", "w_fps", "phi_deg", "theta_deg", "psi_deg", "p_rps", "q_rps", "lambda_0")
+        rows = [",".join(cols)] + [",".join(str(slope * t if c != "t_s" else t) for c in cols) for t in (0, 1, 2)]
+        (folder / "frames.csv").write_text("\n".join(rows) + "\n")
+    out = tmp_path / "cmp.png"
+    assert main(["compare", f"fgrotor={tmp_path / 'a'}", f"blade-element={tmp_path / 'b'}", "--out", str(out)]) == 0
+    assert out.stat().st_size > 10_000
+    assert main(["compare", f"x={tmp_path / 'nope'}", "--out", str(out)]) == 2
+    assert "LABEL=FOLDER" in capsys.readouterr().err
