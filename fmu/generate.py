@@ -119,10 +119,15 @@ def runtime_hash() -> str:
     return h.hexdigest()
 
 
+def grid_radii(n: int) -> np.ndarray:
+    """The disk grid's n equal-area radii over R (the centres of n rings of equal area)."""
+    return np.sqrt((np.arange(n) + 0.5) / n)
+
+
 def grid_points(spec: FmuSpec) -> np.ndarray:
     """Disk grid over R, hub frame: equal-area radii × azimuths from the tail toward starboard (rotor ψ for a CCW
     rotor); the FMU's ``disk_inflow`` array in this order (radius major)."""
-    r = np.sqrt((np.arange(spec.grid_radii) + 0.5) / spec.grid_radii)
+    r = grid_radii(spec.grid_radii)
     psi = np.arange(spec.grid_azimuths) * 2.0 * math.pi / spec.grid_azimuths
     rr, pp = np.meshgrid(r, psi, indexing="ij")
     return np.column_stack([(-rr * np.cos(pp)).ravel(), (rr * np.sin(pp)).ravel(), np.zeros(rr.size)])

@@ -291,17 +291,28 @@ class FiniteStateModel:
     def blade_projection(self, r_bar, psi_blades, scale: float) -> tuple[np.ndarray, np.ndarray]:
         """The linear maps of ``tau_from_blade_forces``: τ_c = P_c F.ravel(), τ_s = P_s F.ravel() for forces F of
         shape (blades, elements) (THEORY 2.3), to precompute for fixed element positions."""
-        r_bar = np.asarray(r_bar, dtype=float)
         psi = np.asarray(psi_blades, dtype=float)
         out = []
-        for sset, trig in ((self.cos, np.cos), (self.sin, np.sin)):
-            proj = np.zeros((sset.size, psi.size * r_bar.size))
-            for k, (m, n) in enumerate(sset.states[: sset.n_odd]):
-                phi = radial_shape_phi(m, n, r_bar)
-                weight = 1.0 / (2.0 * math.pi) if m == 0 else 1.0 / math.pi
-                proj[k] = (0.5 * weight / scale) * (trig(m * psi)[:, None] * phi[None, :]).ravel()
+        for sset, (radial, m) in zip(self.sets, self.radial_projection(r_bar), strict=True):
+            trig = np.cos if sset.kind == "c" else np.sin
+            proj = np.zeros((sset.size, psi.size * radial.shape[1]))
+            for k in range(sset.n_odd):
+                proj[k] = ((trig(m[k] * psi)[:, None] * radial[k][None, :]) / scale).ravel()
             out.append(proj)
         return out[0], out[1]
+
+    def radial_projection(self, r_bar) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The azimuth-free part of the τ projection (THEORY 2.3), per set: (n_odd × elements) rows ½ φ_n^m(r̄)/π_m
+        (π_m = 2π for m = 0, π otherwise) and the harmonic m of each row.  τ = Σ_blades trig(m ψ) (rows @ F) / ρΩ²R⁴
+        with cos for the cosine set and sin for the sine set; for callers whose blade azimuths change every step."""
+        r_bar = np.asarray(r_bar, dtype=float)
+        out = []
+        for sset in self.sets:
+            states = sset.states[: sset.n_odd]
+            rows = np.array([(0.5 / (2.0 * math.pi if m == 0 else math.pi)) * radial_shape_phi(m, n, r_bar)
+                             for m, n in states]).reshape(len(states), r_bar.size)  # fmt: skip
+            out.append((rows, np.array([m for m, _ in states], dtype=float)))
+        return out
 
     # ---------------------------------------------------------------------------------------------------------
     # steady state and frequency response

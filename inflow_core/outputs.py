@@ -101,6 +101,14 @@ def _to_alpha(sset: StateSet, mat_a: np.ndarray) -> np.ndarray:
     return out
 
 
+def _blend_terms(x, y, eta) -> tuple[np.ndarray, np.ndarray]:
+    """The skew-free terms of the blend weight (THEORY 4.5) at in-plane (x upstream, y) and η: ρ_b² (y² downstream
+    of the hub line, x² + y² upstream) and D_b (1 + η², plus the outboard term for |y| > 1)."""
+    rho_b2 = np.where(x <= 0.0, y * y, x * x + y * y)
+    d_b = np.where(np.abs(y) <= 1.0, 1.0 + eta**2, 1.0 + eta**2 + BLEND_OUTBOARD * (y * y - 1.0))
+    return rho_b2, d_b
+
+
 class FieldMap:
     """Precomputed velocity maps at fixed points on and above the disk (rotor frame, z <= 0).
 
@@ -129,8 +137,7 @@ class FieldMap:
         nu, eta = to_spheroidal(internal)
         self.eta = eta
         x, y = pts[:, 0], pts[:, 1]
-        self._rho_b2 = np.where(x <= 0.0, y * y, x * x + y * y)  # THEORY 4.5 (rotor frame: x upstream)
-        self._d_b = np.where(np.abs(y) <= 1.0, 1.0 + eta**2, 1.0 + eta**2 + BLEND_OUTBOARD * (y * y - 1.0))
+        self._rho_b2, self._d_b = _blend_terms(x, y, eta)  # THEORY 4.5 (rotor frame: x upstream)
         self._h = np.maximum(eta - BLEND_EPS, 0.0)
         self.nh = [_nh_matrix(s, internal, nu, eta, nh_radial) for s in model.sets]
         self.md = [_to_alpha(s, _md_matrix(s, internal)) for s in model.sets]
@@ -177,16 +184,15 @@ class FieldMap:
     def md_weight(self, skew_rad: float) -> np.ndarray:
         """Weight of the MD field in the blend, b h/(1 + b h), per point (THEORY 4.5): ``md_weight_at`` at the
         map's own points, with their skew-independent terms precomputed (the per-step path)."""
-        b = BLEND_GAIN * (1.0 - self._rho_b2 * math.sin(skew_rad) / self._d_b)
-        bh = np.maximum(b, 0.0) * self._h
-        return bh / (1.0 + bh)
+        return self._weight(self._rho_b2, self._d_b, skew_rad)
 
     def md_weight_at(self, x_wind, y_wind, skew_rad: float) -> np.ndarray:
         """The blend weight with the points' in-plane coordinates in the wind frame given (x upstream): for maps
         built in a hub frame while the wind direction changes (the FMU)."""
-        x, y, eta = np.asarray(x_wind), np.asarray(y_wind), self.eta
-        rho_b2 = np.where(x <= 0.0, y * y, x * x + y * y)
-        d_b = np.where(np.abs(y) <= 1.0, 1.0 + eta**2, 1.0 + eta**2 + BLEND_OUTBOARD * (y * y - 1.0))
+        return self._weight(*_blend_terms(np.asarray(x_wind), np.asarray(y_wind), self.eta), skew_rad)
+
+    def _weight(self, rho_b2, d_b, skew_rad: float) -> np.ndarray:
+        """b h/(1 + b h) with b = G (1 − ρ_b² sin χ / D_b) and h = max(η − ε, 0) (THEORY 4.5)."""
         b = BLEND_GAIN * (1.0 - rho_b2 * math.sin(skew_rad) / d_b)
         bh = np.maximum(b, 0.0) * self._h
         return bh / (1.0 + bh)

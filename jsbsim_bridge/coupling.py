@@ -198,6 +198,18 @@ class Coupling:
         self.frame_hub = frame_of(geom)
         self.r_body = probe_body_m(geom)
         self.last: dict = {}  # the FMU's outputs (FmuRotor.outputs)
+        #: the trim's settling (trim.residual): frames per evaluation (None: trim.SETTLE_FRAMES) and the frames
+        #: its residual is averaged over; FGRotor's loads are steady, so one frame does
+        self.settle_frames: int | None = None
+        self.residual_frames = 1
+
+    def begin_settle(self) -> None:
+        """Before each trim evaluation (trim.residual): nothing to reset for FGRotor."""
+
+    def main_rotor_power_ftlbf_s(self) -> float:
+        """Q Ω of the main rotor [ft·lbf/s]: FGRotor's torque at its speed."""
+        n = self.nodes
+        return self.fdm["propulsion/engine/torque-lbsft"] * n.rpm.get_double_value() * RPM_RAD_S
 
     def fmu_inputs(self) -> dict[str, float]:
         """The FMU's inputs from the aircraft's current state, SI (the one conversion, units.py)."""

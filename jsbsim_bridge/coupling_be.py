@@ -23,17 +23,25 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from rotor_inflow_fmu.generate import grid_radii
 
-from inflow_core.legendre import radial_shape_phi
 from inflow_core.model import FiniteStateModel
 
 from .aircraft import ROTOR_FORCE_PROPERTIES, ROTOR_MOMENT_PROPERTIES, RotorGeometry
 from .coupling import BridgeError, Coupling, FmuRotor
 from .rotor_be import BladeRotor, BladeRotorSpec, HubLoads
-from .units import FT_M, LBF_N, LBFFT_NM, RPM_RAD_S, SLUG_FT3_KG_M3, body_to_hub_vector, freestream_hub, hub_to_body
-
-SLUGFT2_KGM2 = 14.593903 * FT_M * FT_M  # [kg m² per slug ft²]
-SLUGFT_KGM = 14.593903 * FT_M  # [kg m per slug ft]
+from .units import (
+    FT_M,
+    LBF_N,
+    LBFFT_NM,
+    RPM_RAD_S,
+    SLUG_FT3_KG_M3,
+    SLUGFT2_KGM2,
+    SLUGFT_KGM,
+    body_to_hub_vector,
+    freestream_hub,
+    hub_to_body,
+)
 
 
 def rotor_spec(geom: RotorGeometry) -> BladeRotorSpec:
@@ -50,16 +58,10 @@ class TauProjection:
     ``FiniteStateModel.tau_from_blade_forces``), in the FMU's ``tau`` order: odd cosine states, then odd sine."""
 
     def __init__(self, model: FiniteStateModel, r_bar: np.ndarray) -> None:
-        rows, ms, trig_sin = [], [], []
-        for sset, is_sin in ((model.cos, False), (model.sin, True)):
-            for m, n in sset.states[: sset.n_odd]:
-                w = 1.0 / (2.0 * math.pi) if m == 0 else 1.0 / math.pi
-                rows.append(0.5 * w * radial_shape_phi(m, n, r_bar))
-                ms.append(m)
-                trig_sin.append(is_sin)
-        self.phi = np.array(rows)  # (K, E)
-        self.m = np.array(ms, dtype=float)
-        self.is_sin = np.array(trig_sin)
+        (rc, mc), (rs, ms) = model.radial_projection(r_bar)
+        self.phi = np.vstack([rc, rs])  # (K, E)
+        self.m = np.concatenate([mc, ms])
+        self.is_sin = np.concatenate([np.zeros(mc.size, bool), np.ones(ms.size, bool)])
 
     def __call__(self, forces: np.ndarray, psi: np.ndarray, scale: float) -> np.ndarray:
         """forces (S, B, E) [N] at azimuths psi (S, B) [rad], averaged over the S samples; scale = ρΩ²R⁴ [N]."""
@@ -74,7 +76,7 @@ class DiskGridInflow:
     blade elements: linear in radius (held at the end radii) and periodic-linear in azimuth."""
 
     def __init__(self, radii: int, azimuths: int, rotation_sense: float) -> None:
-        self.r = np.sqrt((np.arange(radii) + 0.5) / radii)
+        self.r = grid_radii(radii)
         self.n_psi = azimuths
         self.sense = rotation_sense
         self.w = np.zeros((radii, azimuths))
@@ -250,9 +252,9 @@ class BladeElementCoupling(Coupling):
         self._write()
 
     def begin_settle(self) -> None:
-        """Before each trim evaluation: the blades back to azimuth 0 (their flapping kept), so that the
-        evaluation is a function of the controls alone: the residual's mean over a revolution of whole frames
-        (22.2 frames a revolution at 120 Hz) keeps a part of the 2/rev that depends on the phase it ends at."""
+        """Before each trim evaluation: the blades back to azimuth 0 (their flapping kept), so that an evaluation
+        is a function of the controls alone and the Newton differences see no phase noise.  (With the Hann-weighted
+        residual the hover trim converged without it too, in 3 iterations against 6.)"""
         self.rotor.psi = 0.0
 
     def trim_frame(self) -> None:

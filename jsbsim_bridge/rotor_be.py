@@ -14,8 +14,9 @@ Kinematics (vectors in hub axes; the hub turns with the body rates ω = (p, q, r
 
 The flap equation is the moment of the blade's inertial forces about its hinge, along the flap axis, equal to
 that of the air loads: ∫ ρ a·t dm = ∫ ρ F·t dρ, with the inertial acceleration a = ẍ + 2ω×ẋ + ω̇×x + ω×(ω×x)
-(the hub's own acceleration is left out: its moment S_β a_hub is below 4 % of the centrifugal one in normal
-flight).  With I_β = ∫ρ² dm and S_β = ∫ρ dm about the hinge:
+(the blade's weight and the hub's own acceleration are left out: together S_β (g + a_hub), about 5 % of the
+centrifugal moment (I_β + e S_β) Ω² β_0 at 1 g for the AH-1S, an estimate).  With I_β = ∫ρ² dm and S_β = ∫ρ dm
+about the hinge:
 
     I_β [β̈ + Ω² sin β cos β + 2Ω cos β (ω×e_ψ)·t + (ω̇×b)·t + (ω×(ω×b))·t]
       + e S_β [Ω² sin β + 2Ω (ω×e_ψ)·t + (ω̇×e_r)·t + (ω×(ω×e_r))·t] = M_air − K_β β
@@ -87,7 +88,8 @@ class BladeRotorSpec:
 
 @dataclass
 class HubLoads:
-    """Loads on the hub, averaged over a frame [N, N m; hub axes], and the loads' τ of the inflow model."""
+    """Loads on the hub, averaged over a frame [N, N m; hub axes], and the element normal forces the frame's
+    sub-steps saw (for the inflow model's τ, ``coupling_be.TauProjection``)."""
 
     force: np.ndarray  # (3,)
     moment: np.ndarray  # (3,) about the hub centre

@@ -110,14 +110,11 @@ def _engine_on(fdm) -> None:
     _checked_set(fdm, "fcs/throttle-cmd-norm", 1.0)
 
 
-def required_power_ftlbf_s(fdm, coupling=None) -> float:
-    """What both rotors take from the transmission: Q_main Ω + Q_tail Ω_tail [ft·lbf/s] (FGRotor's torques, or
-    the blade-element rotor's for the main rotor)."""
-    rpm = RPM_RAD_S
-    tail = fdm["propulsion/engine[1]/torque-lbsft"] * fdm["propulsion/engine[1]/rotor-rpm"] * rpm
-    if isinstance(coupling, BladeElementCoupling):
-        return coupling.main_rotor_power_ftlbf_s() + tail
-    return fdm["propulsion/engine/torque-lbsft"] * fdm["propulsion/engine/rotor-rpm"] * rpm + tail
+def required_power_ftlbf_s(fdm, coupling) -> float:
+    """What both rotors take from the transmission: Q_main Ω + Q_tail Ω_tail [ft·lbf/s] (the coupling's main rotor,
+    FGRotor's tail rotor)."""
+    tail = fdm["propulsion/engine[1]/torque-lbsft"] * fdm["propulsion/engine[1]/rotor-rpm"] * RPM_RAD_S
+    return coupling.main_rotor_power_ftlbf_s() + tail
 
 
 def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
@@ -129,7 +126,8 @@ def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
     """
     geom = rotor_geometry()
     ic = scenario.initial
-    if opts.rotor == "blade-element" and opts.mode != "fmu":
+    blade_element = opts.rotor == "blade-element"
+    if blade_element and opts.mode != "fmu":
         raise BridgeError("the blade-element rotor needs the FMU's inflow (--coupling fmu)")
     fdm = make_fdm(derive(workdir, fixed_rpm=True, rotor=opts.rotor), scenario.rate_hz)
     _checked_set(fdm, "ic/h-sl-ft", ic.altitude_ft)
@@ -138,17 +136,17 @@ def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
     _engine_on(fdm)
     fmu = None
     if opts.mode == "fmu":
-        grid = BE_GRID if opts.rotor == "blade-element" else (8, 8)
+        grid = BE_GRID if blade_element else (8, 8)
         spec = fmu_spec(geom, odd=opts.odd, even=opts.even, step_s=fmu_step_s(scenario.rate_hz), grid_radii=grid[0],
                         grid_azimuths=grid[1])  # fmt: skip
         fmu = FmuRotor(cached_fmu(spec, opts.fmu_cache))
-    if opts.rotor == "blade-element":
+    if blade_element:
         coupling = BladeElementCoupling(fdm, fmu, geom, opts.odd, opts.even, BE_GRID, 1.0 / scenario.rate_hz)
     else:
         coupling = Coupling(fdm, fmu, geom, mode=opts.mode)
     coupling.begin_trim()
     result = trim(fdm, coupling, ic.altitude_ft, ic.speed_kt, ic.heading_deg, ic.climb_fpm)
-    if isinstance(coupling, BladeElementCoupling):  # decouple the cyclic at the trim point, then trim again
+    if blade_element:  # decouple the cyclic at the trim point (BladeElementCoupling.refine_mixing), then trim again
         x = np.array([*result.controls, result.theta_rad, result.phi_rad])
         ic_d = {"altitude_ft": ic.altitude_ft, "speed_kt": ic.speed_kt, "heading_deg": ic.heading_deg,
                 "climb_fpm": ic.climb_fpm}  # fmt: skip

@@ -66,15 +66,13 @@ def residual(fdm, coupling, x, ic: dict) -> np.ndarray:
     fdm.run_ic()
     for prop, v in zip(TRIM_CONTROLS, x[:4], strict=True):
         fdm[prop] = float(v)
-    if hasattr(coupling, "begin_settle"):  # a blade-element rotor: every evaluation from the same azimuth
-        coupling.begin_settle()
+    coupling.begin_settle()  # a blade-element rotor: every evaluation from the same azimuth
     fdm.suspend_integration()
     # a blade-element rotor's hub loads have an N_b/rev part: the residual is their Hann-weighted mean over the
-    # last ``residual_frames`` frames (a plain mean over whole frames, 22.2 to a revolution at 120 Hz, leaked 8 %
-    # of the 2/rev amplitude into it, which held the trim 1 ft/s² away from the flight's mean; the Hann window's
-    # leakage falls as the cube of the window)
-    average = getattr(coupling, "residual_frames", 1)
-    settle = getattr(coupling, "settle_frames", SETTLE_FRAMES)
+    # last ``residual_frames`` frames (a plain mean over 23 frames of a 22.2-frame revolution at 120 Hz keeps up to
+    # 8 % of the 2/rev amplitude, by the sum; the Hann window's leakage falls as the cube of its length)
+    average = coupling.residual_frames
+    settle = coupling.settle_frames or SETTLE_FRAMES
     weights = np.hanning(average + 2)[1:-1] if average > 1 else np.ones(1)
     weights = weights / weights.sum()
     r = np.zeros(len(RESIDUALS))

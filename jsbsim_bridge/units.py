@@ -21,7 +21,10 @@ import numpy as np
 FT_M = 0.3048  # [m/ft] exact
 IN_M = 0.0254  # [m/in] exact
 LBF_N = 4.4482216152605  # [N/lbf] exact (0.45359237 kg × 9.80665 m/s²)
+SLUG_KG = 14.593903  # [kg/slug]
 SLUG_FT3_KG_M3 = 515.378818  # [kg/m³ per slug/ft³]
+SLUGFT_KGM = SLUG_KG * FT_M  # [kg m per slug ft]: a blade's mass moment
+SLUGFT2_KGM2 = SLUG_KG * FT_M * FT_M  # [kg m² per slug ft²]: a blade's flap inertia
 LBFFT_NM = LBF_N * FT_M  # [N·m per lbf·ft]
 KT_MS = 1852.0 / 3600.0  # [m/s per kt] exact
 RPM_RAD_S = 2.0 * math.pi / 60.0  # [rad/s per rpm]

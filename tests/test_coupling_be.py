@@ -25,7 +25,7 @@ def test_tau_projection_equals_the_model_s():
     for k in range(5):
         tc, ts = model.tau_from_blade_forces(forces[k], r, psi[k], 2.0e6)
         want += np.concatenate([tc[: model.cos.n_odd], ts[: model.sin.n_odd]]) / 5
-    assert np.max(np.abs(got - want)) <= 1e-15 * np.max(np.abs(want)) * 10
+    assert np.max(np.abs(got - want)) <= 1e-14 * np.max(np.abs(want))  # the same terms, summed in another order
 
 
 @pytest.mark.parametrize("sense", [1.0, -1.0])
@@ -95,6 +95,9 @@ def test_a_hover_with_the_blade_element_rotor_trims_and_flies(tmp_path):
     with (tmp_path / "frames.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert all(math.isfinite(float(r[k])) for r in rows for k in ("u_fps", "p_rps", "lambda_0"))
-    assert max(abs(float(r["p_rps"])) for r in rows) < 0.2  # 2/rev shaking: measured 0.06 rad/s
+    # the 2/rev shaking of two blades on a 15 % offset: measured 0.06 rad/s; a sign error in the hub moments or the
+    # cyclic gives rates of 1 rad/s within the second (seen while building it)
+    assert max(abs(float(r["p_rps"])) for r in rows) < 0.2
+    # after 1 s: measured w 0.38 and v 0.27 ft/s (the drift the README reports); 1 ft/s bounds it at 3 times that
     assert abs(float(rows[-1]["w_fps"])) < 1.0 and abs(float(rows[-1]["v_fps"])) < 1.0
-    assert float(rows[-1]["thrust_lbs"]) < 0.01  # FGRotor's main rotor, shrunk out of the way
+    assert float(rows[-1]["thrust_lbs"]) < 0.01  # FGRotor's main rotor, shrunk out of the way: 7e-4 lbf

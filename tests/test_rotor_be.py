@@ -108,6 +108,8 @@ def test_thrust_and_torque_in_hover_are_strip_theory():
     w = 0.04 * OMEGA * R
     loads = _run(rotor, 3.0, controls=(math.radians(8.0), 0.0, 0.0), w=w)
     assert loads.thrust_n > 0 and loads.torque_nm > 0
+    # the hub's thrust is the normal forces tilted by the coning; 1 % bounds the rest of the hub's vertical force
+    # in a steady hover (the flap inertia's mean, and the normal forces' tilt beyond the mean coning)
     assert loads.thrust_n == pytest.approx(np.mean(loads.normal_forces.sum(axis=(1, 2))) * math.cos(
         rotor.flapping_harmonics()[0]), rel=0.01)  # fmt: skip
     spec = rotor.spec
