@@ -12,8 +12,8 @@ solution).  The field at b and c moves with (χ, β_h): its rows (blend of THEOR
 wind-frame position) are tabulated on a grid of χ and β_h and interpolated bilinearly at run time; d is fixed, so
 its four stacked rows (NH λ, MD λ, u, v) are blended at run time like an above-disk probe.  All rows act on hub-frame
 states (those of ``FieldMap`` at hub points: a clockwise rotor's sine states mirrored), so the tables do not depend on
-the rotation sense (the blend uses y² and |y| only).  The high-skew downstream solution is not included (as in
-``RotorWake``).  Skew above the grid's last node is held there and counted.
+the rotation sense (the blend uses y² and |y| only).  The high-skew downstream solution is not included
+(``RotorWake`` has it; the FMU's tables do not yet).  Skew above the grid's last node is held there and counted.
 """
 
 from __future__ import annotations

@@ -212,7 +212,9 @@ def _continued_fraction_terms(eta: np.ndarray) -> int:
     """
     eta_min = float(np.min(eta))
     c = 0.81 * eta_min
-    x = (-c + math.sqrt(c * c + 4.0)) / 2.0
+    x = 2.0 / (c + math.hypot(c, 2.0))  # = (−c + sqrt(c² + 4))/2 without its cancellation (η of 1e8 and beyond)
+    if x < 1e-150:  # points so far away that one level contracts by more than 1e-300
+        return 10
     return int(math.ceil(20.0 * math.log(10.0) / (-2.0 * math.log(x)))) + 10
 
 

@@ -14,8 +14,9 @@ each term is the finite-state field on or above the disk (``outputs.FieldMap``),
   frequency response at −ω to S τ̂ (reversed time);
 * steady: the delays drop out and α* is the steady state with loads S τ.
 
-This module is the frequency-domain (and steady) form, for validation against the exact solution and for the
-paper's figures; the time-domain form with history buffers belongs to the stepping core.
+``WakeMap`` is the frequency-domain (and steady) form, for validation against the exact solution and for the
+paper's figures.  The time-domain forms keep states and loads in history buffers for the delays: ``WakeHistory``
+(linear mode, fixed χ) and ``RotorWake`` (rotor mode, χ varying, with the high-skew downstream solution).
 """
 
 from __future__ import annotations
@@ -26,9 +27,9 @@ import numpy as np
 
 from .errors import InflowConfigError, InflowDimensionError
 from .model import FiniteStateModel
-from .outputs import FieldMap
+from .outputs import FieldMap, downstream_weight
 
-__all__ = ["RotorWake", "WakeHistory", "WakeMap", "steady_rotor_field"]
+__all__ = ["RotorWake", "WakeHistory", "WakeMap", "rotor_wake_terms", "steady_rotor_field"]
 
 
 def steady_rotor_field(model: FiniteStateModel, tau_c, tau_s, flow, in_plane: bool = True):
@@ -183,21 +184,81 @@ def _block_diag(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+#: the longest history a RotorWake may keep (levels; 2 × 100 000 × n_states doubles, 240 MB for (12, 8))
+MAX_HISTORY_LEVELS = 100_000
+
+#: the sources a time-domain wake term reads from the history: the direct states α, or the loads τ (the adjoint
+#: states are their quasi-steady image Q τ, THEORY 5.2)
+_DIRECT, _ADJOINT = 0, 1
+
+
+def rotor_wake_terms(model: FiniteStateModel, points_rotor, skew_rad: float, downstream: bool = True):
+    """The time-domain wake at one skew χ as terms (source, rows (N, 3, n_states), path (N,) [R]), so that
+
+        v(a, t) = Σ_terms rows · source(t − path/V)      (path < 0: the present, see below)
+
+    THEORY 5.1 and 5.4: v(a) = v_F(b⁺, t − s) + v*_F(c⁺, t − s) − v*_F(d, t), each term the full field λ_F of
+    THEORY 5.3 = (1 − f) λ_BL + f λ_DS where its point (b, c or d) lies downstream of the unit sphere (σ > 0):
+
+        λ_DS(q, t)  = λ(b_q, t − r) + λ*(c_q, t − r) − λ*(d_q, t),     r = σ/sin χ  (``FieldMap.velocity``)
+        λ*_DS(q, t) = λ*(b_q, t + r) + λ(c_q, t + r) − λ(d_q, t)       (the adjoint runs in reversed time)
+
+    The downstream terms carry only the normal component (THEORY 5.3 has no in-plane form).  For the adjoint terms
+    the advance t − s + r is truncated to the present where it passes it (a negative path): the adjoint is
+    quasi-steady anyway, and in steady flow the truncation is exact; OC-doc uses the state one revolution earlier,
+    which has no steady limit of its own.  Terms with the same source and path are summed.
+    """
+    wm = WakeMap(model, points_rotor, skew_rad)
+    n_pts = wm.points.shape[0]
+    sin_chi = math.sin(skew_rad)
+    zero = np.zeros(n_pts)
+    outer = ((1.0, _DIRECT, wm.s), (1.0, _ADJOINT, wm.s), (-1.0, _ADJOINT, zero))  # b, c, d of THEORY 5.1
+    grouped: dict[tuple[int, str], list] = {}
+
+    def add(source, label, rows, path):
+        if (source, label) in grouped:
+            grouped[(source, label)][0] += rows
+        else:
+            grouped[(source, label)] = [rows, path]
+
+    for k, (fmap, (sign, source, path)) in enumerate(zip(wm.maps, outer, strict=True)):
+        rows = sign * fmap.linear_rows(skew_rad)
+        ds = np.zeros((3, n_pts, 3, rows.shape[2]))
+        reach = np.zeros(n_pts)
+        d = fmap._down
+        if downstream and sin_chi > 0.0 and d.size:
+            f = downstream_weight(fmap.sigma[d], fmap.points[d, 1], skew_rad)  # THEORY 5.3
+            rows[d, 2] *= (1.0 - f)[:, None]
+            for j, (inner, inner_sign) in enumerate(zip(fmap._down_maps, (1.0, 1.0, -1.0), strict=True)):
+                ds[j, d, 2] = (sign * inner_sign * f)[:, None] * inner.linear_rows(skew_rad)[:, 2]
+            reach[d] = fmap.sigma[d] / sin_chi  # the DS delay σ/(V sin χ), as in FieldMap.velocity
+        flipped = _ADJOINT if source == _DIRECT else _DIRECT
+        ahead = 1.0 if source == _DIRECT else -1.0  # a delay for the direct field, an advance for the adjoint
+        outer_label = "s" if k < 2 else "0"
+        add(source, outer_label, rows, path)
+        if downstream:
+            add(source, f"{outer_label}{ahead:+.0f}r{k}", ds[0], path + ahead * reach)
+            add(flipped, f"{outer_label}{ahead:+.0f}r{k}", ds[1], path + ahead * reach)
+            add(flipped, outer_label, ds[2], path)
+    return [(source, rows, path) for (source, _), (rows, path) in grouped.items()]
+
+
 class RotorWake:
     """Time-domain wake velocities at fixed probes below the disk in rotor mode, with a skew that varies in time.
 
     The adjoint theorem of ``WakeHistory`` with three changes for flight:
     * the geometry (points b, c, d) depends on χ: the maps are tabulated on a grid of skew angles (default every 5°
-      from 0° to 85°) and interpolated linearly in χ;
-    * the convection delay is s/V with s = z/cos χ and V = V_T, the total flow through the disk [ΩR]; V is floored
-      at ``v_conv_min`` (counted in ``clamp_count``), which also sizes the history buffer (the slowest convection);
+      from 0° to 85°) and interpolated linearly in χ, rows and paths alike;
+    * the convection delay is path/V with the stream-line path s = z/cos χ (plus the downstream solution's σ/sin χ,
+      ``rotor_wake_terms``) and V = V_T, the total flow through the disk [ΩR]; V is floored at ``v_conv_min``
+      (counted in ``clamp_count``), which also sizes the history buffer (the slowest convection);
     * the quasi-steady adjoint uses the mass flow: Λ = M_NH⁻¹ L(χ) V⁻¹ S τ (THEORY 5.2).
-    χ above the grid's last node is held there (counted).  Time in Ωt, velocities over ΩR.  The high-skew
-    downstream solution is not part of the time-domain maps.
+    Each term includes the high-skew downstream solution (THEORY 5.3–5.4) unless ``downstream=False``.  χ above the
+    grid's last node is held there (counted).  Time in Ωt, velocities over ΩR.
     """
 
     def __init__(self, model: FiniteStateModel, probes_rotor, dt: float, skew_grid_deg=None,
-                 v_conv_min: float = 0.01) -> None:  # fmt: skip
+                 v_conv_min: float = 0.01, downstream: bool = True) -> None:  # fmt: skip
         if not (math.isfinite(dt) and dt > 0):
             raise InflowConfigError(f"dt must be finite and > 0, got {dt!r}")
         if not (math.isfinite(v_conv_min) and v_conv_min > 0):
@@ -211,13 +272,19 @@ class RotorWake:
         self.grid_rad = np.radians(grid)
         pts = np.asarray(probes_rotor, dtype=float)
         self.points = pts
-        tables = []
-        for chi in self.grid_rad:
-            wm = WakeMap(model, pts, float(chi))
-            tables.append([m_.linear_rows(float(chi)) for m_ in wm.maps])
-        self.rows = np.array(tables)  # (grid, 3 terms, N, 3, n_states)
-        s_max = float(np.max(pts[:, 2]) / math.cos(self.grid_rad[-1]))
-        self.size = int(math.ceil(s_max / (self.v_conv_min * self.dt))) + 2
+        nodes = [rotor_wake_terms(model, pts, float(chi), downstream) for chi in self.grid_rad]
+        self.sources = np.array([src for src, _, _ in nodes[0]])
+        self.rows = np.array([[rows for _, rows, _ in terms] for terms in nodes])  # (grid, terms, N, 3, n)
+        self.paths = np.maximum(np.array([[path for _, _, path in terms] for terms in nodes]), 0.0)  # (grid, terms, N)
+        path_max = float(self.paths.max())
+        levels = math.ceil(path_max / (self.v_conv_min * self.dt)) + 2
+        if levels > MAX_HISTORY_LEVELS:
+            raise InflowConfigError(
+                f"the history for the longest stream-line path ({path_max:.3g} R at the grid's χ up to "
+                f"{grid[-1]:g}°) at v_conv_min = {self.v_conv_min!r} and dt = {self.dt!r} needs {levels} levels; "
+                f"at most {MAX_HISTORY_LEVELS} are allowed: raise v_conv_min or dt, or end the skew grid lower"
+            )
+        self.size = int(levels)
         n_states = model.cos.size + model.sin.size
         self.states = np.zeros((self.size, n_states))
         self.loads = np.zeros((self.size, n_states))
@@ -225,7 +292,7 @@ class RotorWake:
         self.clamp_count = 0
 
     def memory_bytes(self) -> int:
-        return int(self.states.nbytes + self.loads.nbytes + self.rows.nbytes)
+        return int(self.states.nbytes + self.loads.nbytes + self.rows.nbytes + self.paths.nbytes)
 
     def reset(self, alpha_c, alpha_s, tau_c, tau_s) -> None:
         """A state and loads that held for all past time (a trimmed start)."""
@@ -256,24 +323,26 @@ class RotorWake:
         if chi > self.grid_rad[-1]:
             chi = self.grid_rad[-1]
             self.clamp_count += 1
-        j = min(int(np.searchsorted(self.grid_rad, chi, side="right")) - 1, self.grid_rad.size - 2)
         if self.grid_rad.size == 1:
-            rows = self.rows[0]
+            rows, paths = self.rows[0], self.paths[0]
         else:
-            j = max(j, 0)
+            j = max(min(int(np.searchsorted(self.grid_rad, chi, side="right")) - 1, self.grid_rad.size - 2), 0)
             f = (chi - self.grid_rad[j]) / (self.grid_rad[j + 1] - self.grid_rad[j])
             rows = (1.0 - f) * self.rows[j] + f * self.rows[j + 1]
+            paths = (1.0 - f) * self.paths[j] + f * self.paths[j + 1]
         v = flow.V_T
         if v < self.v_conv_min:
             v = self.v_conv_min
             self.clamp_count += 1
-        delay_steps = self.points[:, 2] / (math.cos(chi) * v * self.dt)
+        delay_steps = paths / (v * self.dt)  # (terms, N)
         now = self.count - 1
         lo = np.floor(delay_steps).astype(int)
-        frac = delay_steps - lo
-        i0 = (now - lo) % self.size
-        i1 = (now - lo - 1) % self.size
-        xd = (1.0 - frac)[:, None] * self.states[i0] + frac[:, None] * self.states[i1]
-        yd = (1.0 - frac)[:, None] * self.loads[i0] + frac[:, None] * self.loads[i1]
-        return (np.einsum("ics,is->ic", rows[0], xd) + np.einsum("ics,is->ic", rows[1], self._adjoint(yd, flow))
-                - rows[2] @ self._adjoint(y, flow))  # fmt: skip
+        frac = (delay_steps - lo)[..., None]
+        out = np.zeros((self.points.shape[0], 3))
+        for t, source in enumerate(self.sources):
+            buf = self.states if source == _DIRECT else self.loads
+            hist = (1.0 - frac[t]) * buf[(now - lo[t]) % self.size] + frac[t] * buf[(now - lo[t] - 1) % self.size]
+            if source == _ADJOINT:
+                hist = self._adjoint(hist, flow)
+            out += np.einsum("ics,is->ic", rows[t], hist)
+        return out

@@ -103,7 +103,7 @@ def test_step_response_below_the_disk_arrives_with_the_convection_delay():
 ROTOR_PROBES = np.array([[-0.3, 0.2, 0.3], [0.2, -0.4, 0.6], [0.1, 0.3, 1.0]])  # under the disk, inside the wake
 
 
-def _trimmed(rw_grid, mu, lf, dt=0.2):
+def _trimmed(rw_grid, mu, lf, dt=0.2, probes=ROTOR_PROBES, downstream=True):
     from inflow_core.stepper import FixedStepCore
     from inflow_core.wake import RotorWake
 
@@ -111,22 +111,45 @@ def _trimmed(rw_grid, mu, lf, dt=0.2):
     tau = MODEL.tau_from_rotor_coefficients(0.008, 1e-4, -2e-4)
     st = core.initialize_steady(*tau, mu, lf)
     grid = rw_grid(math.degrees(st.flow.skew_rad))
-    rw = RotorWake(MODEL, ROTOR_PROBES, dt, skew_grid_deg=grid)
+    rw = RotorWake(MODEL, probes, dt, skew_grid_deg=grid, downstream=downstream)
     rw.reset(st.alpha_c, st.alpha_s, *tau)
     for _ in range(3):
         st = core.step(*tau, mu, lf)
         v = rw.push(st.alpha_c, st.alpha_s, *tau, st.flow)
-    ref = WakeMap(MODEL, ROTOR_PROBES, st.flow.skew_rad).steady_rotor(*tau, st.flow, downstream=False)
+    ref = WakeMap(MODEL, probes, st.flow.skew_rad).steady_rotor(*tau, st.flow, downstream=downstream)
     return v, ref, rw
 
 
+def _on_node(chi):
+    return [0.0] + ([chi] if chi > 0 else []) + ([85.0] if chi < 85.0 else [])
+
+
+@pytest.mark.parametrize("downstream", [True, False])
 @pytest.mark.parametrize(("mu", "lf"), [(0.0, 0.0), (0.0, 0.03), (0.05, 0.01)])
-def test_rotor_wake_in_a_trim_equals_the_steady_adjoint_field(mu, lf):
+def test_rotor_wake_in_a_trim_equals_the_steady_adjoint_field(mu, lf, downstream):
     """With the trim's skew on the table grid, the time-domain wake of a trimmed rotor equals the steady adjoint
-    field with the same mass flow, without the downstream solution, which the time-domain maps leave out (rounding:
-    1e-10 of the peak for the ill-conditioned (12, 8) states)."""
-    v, ref, _ = _trimmed(lambda chi: [0.0, chi, 85.0] if chi > 0 else [0.0, 85.0], mu, lf)
+    field with the same mass flow, with and without the downstream solution (rounding: 1e-10 of the peak for the
+    ill-conditioned (12, 8) states)."""
+    v, ref, _ = _trimmed(_on_node, mu, lf, downstream=downstream)
     assert np.max(np.abs(v - ref)) <= 1e-10 * np.max(np.abs(ref))
+
+
+# below the disk and behind it at high skew, where the upstream stream line meets the disk plane downstream of the
+# disk (outside the wake, a tail-like station) or near the trailing edge
+HIGH_SKEW_PROBES = np.array([[-1.6, 0.0, 0.3], [-2.2, 0.5, 0.2], [-0.9, -0.3, 0.15], [0.3, 0.2, 0.4]])
+
+
+@pytest.mark.parametrize(("mu", "lf"), [(0.3, 0.0), (0.15, 0.01)])
+def test_rotor_wake_carries_the_high_skew_downstream_solution(mu, lf):
+    """In fast flight (χ ≈ 75–85°) the time-domain wake equals the steady field of THEORY 5.4 with the downstream
+    solution (the rounding bound of the test above), and the downstream solution is not a small correction there:
+    it moves the normal velocity at probes behind the disk by more than 10 % of the peak (measured 80 % at χ = 87°,
+    24 % at 77°), so dropping it fails."""
+    v, ref, _ = _trimmed(_on_node, mu, lf, probes=HIGH_SKEW_PROBES)
+    assert np.max(np.abs(v - ref)) <= 1e-10 * np.max(np.abs(ref))
+    v_bl, ref_bl, _ = _trimmed(_on_node, mu, lf, probes=HIGH_SKEW_PROBES, downstream=False)
+    assert np.max(np.abs(v_bl - ref_bl)) <= 1e-10 * np.max(np.abs(ref_bl))
+    assert np.max(np.abs(v - v_bl)[:, 2]) > 0.1 * np.max(np.abs(ref))
 
 
 def test_rotor_wake_interpolates_in_skew():
@@ -163,3 +186,34 @@ def test_rotor_wake_delay_is_the_convection_time_and_clamps_are_counted():
     before = rw.clamp_count
     rw.push(st.alpha_c, st.alpha_s, *tau1, flow)
     assert rw.clamp_count == before + 1
+
+
+def test_time_domain_downstream_solution_against_the_exact_step_response():
+    """Linear mode, χ = 80°, elliptic loading switched on at t = 0, dt = 0.05, (12, 8), probes below the disk
+    behind it whose upstream stream lines meet the disk plane downstream of the disk (outside the wake, tail-like).
+
+    Against the exact time-domain convolution once the flow has settled (t = 8, the longest path 2 R): with the
+    downstream solution the normal velocity is within 25 % of the peak (measured 19 %), without it 72 %, so the bound
+    fails if the downstream terms or their delays are dropped; and with it the error is below 0.4 of the error
+    without (measured 0.26).  The remaining error is the downstream solution's own (THEORY 5.3: the edgewise
+    construction at 80°), as in the frequency domain (README).
+    """
+    from inflow_core.exact import exact_step_response
+    from inflow_core.stepper import FixedStepCore
+    from inflow_core.wake import RotorWake
+
+    chi, dt = math.radians(80.0), 0.05
+    pts = np.array([[-3.0, 0.0, 0.2], [-2.5, 0.3, 0.15], [-2.0, 0.0, 0.1]])
+    flow = MODEL.linear_flow(chi)
+    wakes = {ds: RotorWake(MODEL, pts, dt, skew_grid_deg=[0.0, 80.0], downstream=ds, v_conv_min=0.5)
+             for ds in (True, False)}  # fmt: skip
+    core = FixedStepCore(MODEL, dt, mode="linear", skew_rad=chi)
+    tau = tuple(t.real for t in MODEL.tau_from_loading(Loading.elliptic()))
+    for _ in range(int(round(8.0 / dt))):
+        st = core.step(*tau)
+        w = {ds: rw.push(st.alpha_c, st.alpha_s, *tau, flow)[:, 2] for ds, rw in wakes.items()}
+    ex = exact_step_response(pts, Loading.elliptic(), chi, 8.0)[:, 2]
+    peak = np.max(np.abs(ex))
+    err_ds, err_bl = np.max(np.abs(w[True] - ex)), np.max(np.abs(w[False] - ex))
+    assert err_ds <= 0.25 * peak
+    assert err_ds <= 0.4 * err_bl
