@@ -165,3 +165,19 @@ def test_bad_indices_are_rejected_with_the_value():
         radial_shape_phi(0, 2, 0.5)
     with pytest.raises(InflowConfigError, match="eta"):
         q_bar(0, 1, -1.0)
+
+
+def test_q_of_far_points_follows_its_power_law():
+    """Far from the disk (η of 1e6 to 1e12: the stream-line feet of wake points at χ → 90°) Q̄_n^m(iη) falls as
+    η^−(n+m+1); the continued fraction's depth estimate once cancelled to log(0) there.  Relative 1e-9: the next
+    term of the expansion is O(η^−2) smaller."""
+    from inflow_core.legendre import reduced_q_table
+
+    m, n_max = 2, 5
+    eta = np.array([1e6, 1e9, 1e12])
+    q = np.column_stack([reduced_q_table(m, n_max, eta[i : i + 1])[0][:, 0] for i in range(3)])  # each alone
+    assert np.all(np.isfinite(q)) and np.all(q > 0)
+    for k in range(n_max - m + 1):
+        power = m + (m + k) + 1
+        ratio = q[k, :-1] / q[k, 1:]
+        assert np.allclose(ratio, 1e3**power, rtol=1e-9)

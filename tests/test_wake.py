@@ -217,3 +217,12 @@ def test_time_domain_downstream_solution_against_the_exact_step_response():
     err_ds, err_bl = np.max(np.abs(w[True] - ex)), np.max(np.abs(w[False] - ex))
     assert err_ds <= 0.25 * peak
     assert err_ds <= 0.4 * err_bl
+
+
+def test_rotor_wake_history_too_long_is_refused_with_its_size():
+    """A skew grid up to 89.9° with a slow convection floor would need a history of millions of levels: refused with
+    the path, the levels and what to change, not an out-of-memory crash."""
+    from inflow_core.wake import RotorWake
+
+    with pytest.raises(InflowConfigError, match=r"needs \d+ levels; at most 100000"):
+        RotorWake(MODEL, ROTOR_PROBES, 0.01, skew_grid_deg=[0.0, 89.9], v_conv_min=0.01)
