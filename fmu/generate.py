@@ -23,6 +23,7 @@ from inflow_core.stepper import CONSISTENCY_MAX_DX, CONSISTENCY_REFRESH, GAMMA_S
 from .wake_tables import (
     WAKE_AZIMUTHS,
     WAKE_DTAN,
+    WAKE_ROWS,
     WAKE_SKEW_MAX_DEG,
     WAKE_SKEW_NODES,
     wake_levels,
@@ -219,7 +220,7 @@ def render_config_h(spec: FmuSpec) -> str:
         "N_C": c.size, "N_CO": c.n_odd, "N_S": s.size, "N_TAU": c.n_odd + s.n_odd, "N_GRID": n_grid,
         "N_PROBE": len(spec.probes),
         "N_OUT": n_grid + len(field_slots), "N_WAKE": len(wake_slots), "WAKE_DIM": max(len(wake_slots), 1),
-        "WAKE_N_CHI": WAKE_SKEW_NODES, "WAKE_N_BETA": WAKE_AZIMUTHS,
+        "WAKE_N_CHI": WAKE_SKEW_NODES, "WAKE_N_BETA": WAKE_AZIMUTHS, "WAKE_ROWS": WAKE_ROWS,
         "WAKE_SAMPLE_STEPS": sample_steps, "WAKE_LEVELS": wake_levels(spec) if wake_slots else 1,
         "MAX_POW": max(c.max_power, s.max_power), "I01": c.index_01,
         "I12C": c.states.index((1, 2)) if (1, 2) in c.states else -1,

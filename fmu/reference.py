@@ -19,7 +19,7 @@ from inflow_core.outputs import FieldMap
 from inflow_core.stepper import FixedStepCore
 
 from .generate import FmuSpec, output_points, probe_slots, tables
-from .wake_tables import WAKE_AZIMUTHS, WAKE_DTAN, WAKE_SKEW_DEG, WAKE_SKEW_MAX_DEG, wake_levels
+from .wake_tables import WAKE_AZIMUTHS, WAKE_DTAN, WAKE_ROWS, WAKE_SKEW_DEG, WAKE_SKEW_MAX_DEG, wake_levels
 
 INPUTS = ("rotor_speed", "air_density", "freestream_x", "freestream_y", "freestream_z", "thrust", "roll_moment",
           "pitch_moment")  # fmt: skip
@@ -59,7 +59,8 @@ class ReferenceFmu:
             t = tables(spec)
             self.n_all = self.model.cos.size + self.model.sin.size
             n_w = len(self.wake_slots)
-            self.t_bc = t["T_WAKE_BC"].reshape(n_w, WAKE_SKEW_DEG.size, WAKE_AZIMUTHS, 2, 3, self.n_all)
+            self.t_rows = t["T_WAKE_ROWS"].reshape(n_w, WAKE_SKEW_DEG.size, WAKE_AZIMUTHS, WAKE_ROWS, self.n_all)
+            self.t_r = t["T_WAKE_R"].reshape(n_w, WAKE_SKEW_DEG.size, WAKE_AZIMUTHS, 2)
             self.t_d = t["T_WAKE_D"].reshape(4, n_w, self.n_all)
             self.t_wd = (t["T_WD_X"], t["T_WD_Y"], t["T_WD_ETA"], t["T_WAKE_Z"])
             d_points = np.column_stack(self.t_wd[:2] + (-self.t_wd[3],))  # d = −a
@@ -201,17 +202,32 @@ class ReferenceFmu:
         ym = self.sense * y_d
         w_d = self.dmap.md_weight_at(x_d * cb + ym * sb, -x_d * sb + ym * cb, flow.skew_rad)
         out = np.zeros((len(self.wake_slots), 3))
+        to_s = 1.0 / (flow.V_T * self.inputs["rotor_speed"])  # path [R] → delay [s]
         for p in range(len(self.wake_slots)):
-            back = z[p] / math.cos(chi) / (flow.V_T * self.inputs["rotor_speed"])
-            if back > self.spec.wake_history_s:
-                back = self.spec.wake_history_s
-                self.wake_clamps += 1
-            xd = self._delayed(hub, self.hist_x, back)
-            lam_d = self._adjoint_hub(self._delayed(self.tau_hub, self.hist_tau, back), flow)
-            t = self.t_bc[p]
-            rows = ((1 - fc) * (1 - fb) * t[i, j] + (1 - fc) * fb * t[i, j1] + fc * (1 - fb) * t[i + 1, j]
-                    + fc * fb * t[i + 1, j1])  # fmt: skip
-            v = rows[0] @ xd + rows[1] @ lam_d
+
+            def bilinear(t):
+                return ((1 - fc) * (1 - fb) * t[i, j] + (1 - fc) * fb * t[i, j1] + fc * (1 - fb) * t[i + 1, j]
+                        + fc * fb * t[i + 1, j1])  # fmt: skip
+
+            rows, (r_b, r_c) = bilinear(self.t_rows[p]), bilinear(self.t_r[p])
+            s_path = z[p] / math.cos(chi)
+            acc = np.zeros(WAKE_ROWS)
+            held = False
+            # (row range, source, path) per wake_tables.WAKE_DS_ROWS; the current state and loads at path 0
+            for lo, hi, source, path in ((0, 3, "D", s_path), (3, 6, "A", s_path), (6, 7, "D", s_path + r_b),
+                                         (7, 8, "A", s_path + r_b), (8, 9, "A", max(s_path - r_c, 0.0)),
+                                         (9, 10, "D", max(s_path - r_c, 0.0)), (10, 11, "A", 0.0),
+                                         (11, 12, "D", 0.0)):  # fmt: skip
+                back = path * to_s
+                if back > self.spec.wake_history_s:
+                    back, held = self.spec.wake_history_s, True
+                if source == "D":
+                    vec = self._delayed(hub, self.hist_x, back)
+                else:
+                    vec = self._adjoint_hub(self._delayed(self.tau_hub, self.hist_tau, back), flow)
+                acc[lo:hi] = rows[lo:hi] @ vec
+            self.wake_clamps += held  # a delay held at the history: once per probe and step
             yd = self.t_d[:, p] @ lam_now
-            out[p] = v - np.array([yd[2], yd[3], yd[0] + w_d[p] * (yd[1] - yd[0])])
+            out[p] = (acc[0:3] + acc[3:6] + np.array([0.0, 0.0, acc[6:].sum()])
+                      - np.array([yd[2], yd[3], yd[0] + w_d[p] * (yd[1] - yd[0])]))  # fmt: skip
         return out

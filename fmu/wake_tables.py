@@ -12,8 +12,8 @@ solution).  The field at b and c moves with (χ, β_h): its rows (blend of THEOR
 wind-frame position) are tabulated on a grid of χ and β_h and interpolated bilinearly at run time; d is fixed, so
 its four stacked rows (NH λ, MD λ, u, v) are blended at run time like an above-disk probe.  All rows act on hub-frame
 states (those of ``FieldMap`` at hub points: a clockwise rotor's sine states mirrored), so the tables do not depend on
-the rotation sense (the blend uses y² and |y| only).  The high-skew downstream solution is not included
-(``RotorWake`` has it; the FMU's tables do not yet).  Skew above the grid's last node is held there and counted.
+the rotation sense (the blend and the downstream weight use y² and |y| only).  Every term carries the high-skew
+downstream solution (THEORY 5.3–5.4, ``wake_tables``).  Skew above the grid's last node is held there and counted.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from inflow_core.model import FiniteStateModel
-from inflow_core.outputs import FieldMap
+from inflow_core.outputs import FieldMap, downstream_points, downstream_weight
 
 #: the b/c tables' skew nodes are equally spaced in tan χ, from 0 to tan 85° (the adjoint theorem needs χ < 90°;
 #: held above): the foot b moves by z tan χ, so equal steps in tan χ are equal steps of b on the disk (equal steps
@@ -57,40 +57,102 @@ def stream_foot(points: np.ndarray, chi: float, beta_h: float) -> tuple[np.ndarr
     return b, b * np.array([-1.0, -1.0, 1.0])
 
 
+#: rows per table node and probe: (u, v, w) at b and at c, then the six normal-velocity rows of the downstream
+#: solution, each with its source (``D`` the delayed M_NH α, ``A`` the adjoint of the delayed loads) and its delay
+WAKE_ROWS = 12
+#: (source, path) of rows 6–11: s = z/cos χ, r_b and r_c the downstream paths σ/sin χ of b and c (T_WAKE_R)
+WAKE_DS_ROWS = (("D", "s + r_b"), ("A", "s + r_b"), ("A", "s - r_c"), ("D", "s - r_c"), ("A", "0"), ("D", "0"))
+
+
+def _wind(points: np.ndarray, beta_h: float) -> np.ndarray:
+    """Hub-frame points in the wind frame of azimuth β_h (x upstream)."""
+    cb, sb = math.cos(beta_h), math.sin(beta_h)
+    x, y = points[:, 0], points[:, 1]
+    return np.column_stack([x * cb + y * sb, -x * sb + y * cb, points[:, 2]])
+
+
+def _hub(points_wind: np.ndarray, beta_h: float) -> np.ndarray:
+    cb, sb = math.cos(beta_h), math.sin(beta_h)
+    x, y = points_wind[:, 0], points_wind[:, 1]
+    return np.column_stack([x * cb - y * sb, x * sb + y * cb, points_wind[:, 2]])
+
+
 def wake_tables(model: FiniteStateModel, points: np.ndarray) -> dict[str, np.ndarray]:
-    """T_WAKE_BC (N_W, n_χ, n_β, 2, 3, n_states): blended (u, v, w) rows at b and c; T_WAKE_D (4 N_W, n_states):
-    stacked rows at d; T_WD_X/Y/ETA: d's position for its run-time blend."""
+    """T_WAKE_ROWS (N_W, n_χ, n_β, WAKE_ROWS, n_states) and T_WAKE_R (N_W, n_χ, n_β, 2) on the nodes; T_WAKE_D
+    (4 N_W, n_states): stacked rows at d; T_WD_X/Y/ETA: d's position for its run-time blend.
+
+    Each term of the adjoint theorem is the full field of THEORY 5.4, λ_F = (1 − f) λ_BL + f λ_DS where its point
+    q (b, c or d) lies downstream of the unit sphere in the wind frame (``inflow_core.wake.rotor_wake_terms``, the
+    same terms in the wind frame): λ_DS(q) = λ(b_q, t − r) + λ*(c_q, t − r) − λ*(d_q, t), r = σ/sin χ, and for the
+    adjoint terms the same in reversed time (an advance, truncated to the present).  The rows at b and c carry
+    (1 − f) on w and the d_q parts (whose delays are theirs); rows 6–11 are ``WAKE_DS_ROWS``; d's base term stays
+    at run time (−v*_BL(d), its blend at the run-time azimuth) and row 10 adds back f_d λ*_BL(d).  All inner points
+    are evaluated at their hub positions on hub states, with the blend weight from their wind-frame positions."""
     n_w = points.shape[0]
     n_states = model.cos.size + model.sin.size
     chis = np.radians(WAKE_SKEW_DEG)
     betas = np.arange(WAKE_AZIMUTHS) * (2.0 * math.pi / WAKE_AZIMUTHS)
-    feet, node_chi, node_beta = [], [], []
-    for chi in chis:
-        for beta in betas:
-            feet += list(stream_foot(points, float(chi), float(beta)))  # b then c
-            node_chi += [chi] * (2 * n_w)
-            node_beta += [beta] * (2 * n_w)
-    allpts = np.vstack(feet)  # one FieldMap for every foot: the in-plane integrals are vectorised over points
-    fmap = FieldMap(model, allpts, downstream=False)
-    n = allpts.shape[0]
-    st = fmap._stacked
-    nb, x, y = np.array(node_beta), allpts[:, 0], allpts[:, 1]
-    xw, yw = x * np.cos(nb) + y * np.sin(nb), -x * np.sin(nb) + y * np.cos(nb)  # wind frame, x upstream
-    wgt = np.zeros(n)
-    for chi in chis:
-        sel = np.array(node_chi) == chi
-        wgt[sel] = fmap.md_weight_at(xw, yw, float(chi))[sel]  # THEORY 4.5 at the node's own skew
-    lam = (1.0 - wgt)[:, None] * st[:n] + wgt[:, None] * st[n : 2 * n]
-    rows = np.stack([st[2 * n : 3 * n], st[3 * n :], lam], axis=1)  # (n, 3, n_states)
-    # order of the points: χ, β, term (b, c), probe → (N_W, n_χ, n_β, 2, 3, n_states)
+    d_hub = -points
+    # every point whose normal velocity a node needs, in blocks of n_w per node: b, c, d, then the downstream
+    # points (b_q, c_q, d_q) of q = b, c, d; one FieldMap for all (the in-plane integrals vectorise over points)
+    blocks, wind_blocks, weights, reach = [], [], [], np.zeros((n_w, chis.size, betas.size, 3))
+    for i, chi in enumerate(chis):
+        for j, beta in enumerate(betas):
+            b, c = stream_foot(points, float(chi), float(beta))
+            for k, q in enumerate((b, c, d_hub)):
+                q_w = _wind(q, float(beta))
+                sigma, inner = downstream_points(q_w)
+                f = downstream_weight(sigma, q_w[:, 1], float(chi)) if chi > 0.0 else np.zeros(n_w)
+                weights.append(f)
+                if chi > 0.0:
+                    reach[:, i, j, k] = np.where(sigma > 0.0, sigma / math.sin(chi), 0.0)
+                for p_w in (q_w, *inner):
+                    wind_blocks.append(p_w)
+                    blocks.append(_hub(p_w, float(beta)))
+    allpts, allwind = np.vstack(blocks), np.vstack(wind_blocks)
+    # in-plane rows only at b and c themselves (their quadrature is the tables' cost, ~20 ms a point); the rest
+    # needs the normal velocity alone
+    per_node = 12 * n_w  # 3 outer points × (the point and its 3 downstream points)
+    block = (np.arange(allpts.shape[0]) % per_node) // n_w  # 4 k + l: outer point k, l = 0 the point itself
+    planar = (block == 0) | (block == 4)
+    node_chi = np.repeat(chis, betas.size * per_node)
+    a_nh = model.alpha_from_nh()
     # every row acts on M_NH-products (M_NH α of the history, M_NH Λ of the adjoint loads): the run time never forms
     # α = M_NH⁻¹(M_NH α), whose rounding cond(M_NH) ≈ 4e6 amplifies (FiniteStateModel.alpha_from_nh)
-    rows = rows @ model.alpha_from_nh()
-    out = rows.reshape(chis.size, betas.size, 2, n_w, 3, n_states).transpose(3, 0, 1, 2, 4, 5)
-    d = -points
-    dmap = FieldMap(model, d, downstream=False)
+    n_all = allpts.shape[0]
+    lam, u, v = (np.zeros((n_all, n_states)) for _ in range(3))
+    for sel, in_plane in ((planar, True), (~planar, False)):
+        fmap = FieldMap(model, allpts[sel], in_plane=in_plane, downstream=False)
+        st, n = fmap._stacked, int(sel.sum())
+        wgt = np.zeros(n)
+        for chi in chis:
+            at = node_chi[sel] == chi
+            wgt[at] = fmap.md_weight_at(allwind[sel, 0], allwind[sel, 1], float(chi))[at]  # THEORY 4.5, node's χ
+        lam[sel] = ((1.0 - wgt)[:, None] * st[:n] + wgt[:, None] * st[n : 2 * n]) @ a_nh
+        if in_plane:
+            u[sel], v[sel] = st[2 * n : 3 * n] @ a_nh, st[3 * n :] @ a_nh
+    shape = (chis.size, betas.size, 3, 4, n_w, n_states)  # node, outer q, (q, b_q, c_q, d_q), probe
+    lam, u, v = lam.reshape(shape), u.reshape(shape), v.reshape(shape)
+    f = np.array(weights).reshape(chis.size, betas.size, 3, n_w)[..., None]  # (node, outer q, probe, 1)
+    rows = np.zeros((chis.size, betas.size, WAKE_ROWS, n_w, n_states))
+    for k in (0, 1):  # b (direct, delay s) and c (adjoint, delay s)
+        rows[:, :, 3 * k] = u[:, :, k, 0]
+        rows[:, :, 3 * k + 1] = v[:, :, k, 0]
+        rows[:, :, 3 * k + 2] = (1.0 - f[:, :, k]) * lam[:, :, k, 0]
+    fb, fc, fd = f[:, :, 0], f[:, :, 1], f[:, :, 2]
+    rows[:, :, 2] -= fc * lam[:, :, 1, 3]  # c's −λ(d_c, t − s): the direct field, delay s
+    rows[:, :, 5] -= fb * lam[:, :, 0, 3]  # b's −λ*(d_b, t − s)
+    rows[:, :, 6] = fb * lam[:, :, 0, 1]  # λ(b_b, t − s − r_b)
+    rows[:, :, 7] = fb * lam[:, :, 0, 2]  # λ*(c_b, t − s − r_b)
+    rows[:, :, 8] = fc * lam[:, :, 1, 1]  # λ*(b_c, t − s + r_c)
+    rows[:, :, 9] = fc * lam[:, :, 1, 2]  # λ(c_c, t − s + r_c)
+    rows[:, :, 10] = fd * (lam[:, :, 2, 0] - lam[:, :, 2, 1])  # −v*_F(d) beyond −v*_BL(d): f_d λ*_BL − f_d λ*(b_d)
+    rows[:, :, 11] = fd * (lam[:, :, 2, 3] - lam[:, :, 2, 2])  # −f_d (λ(c_d) − λ(d_d)), advances truncated
+    out = rows.transpose(3, 0, 1, 2, 4)  # (N_W, n_χ, n_β, WAKE_ROWS, n_states)
+    dmap = FieldMap(model, d_hub, downstream=False)
     return {
-        "T_WAKE_BC": np.ascontiguousarray(out).ravel(), "T_WAKE_D": (dmap._stacked @ model.alpha_from_nh()).ravel(),
-        "T_WD_X": d[:, 0],
-        "T_WD_Y": d[:, 1], "T_WD_ETA": dmap.eta, "T_WAKE_Z": points[:, 2],
+        "T_WAKE_ROWS": np.ascontiguousarray(out).ravel(),
+        "T_WAKE_R": np.ascontiguousarray(reach[..., :2]).ravel(),
+        "T_WAKE_D": (dmap._stacked @ a_nh).ravel(),
+        "T_WD_X": d_hub[:, 0], "T_WD_Y": d_hub[:, 1], "T_WD_ETA": dmap.eta, "T_WAKE_Z": points[:, 2],
     }  # fmt: skip

@@ -39,7 +39,7 @@ from .legendre import reduced_p_table, reduced_q_table
 from .model import FiniteStateModel, StateSet
 from .spheroidal import Mode, basis_values, to_spheroidal
 
-__all__ = ["BLEND_EPS", "FieldMap", "downstream_weight"]
+__all__ = ["BLEND_EPS", "FieldMap", "downstream_points", "downstream_weight"]
 
 BLEND_EPS = 0.01  # ε of the blending distance h = max(η − ε, 0)   THEORY 4.5
 BLEND_GAIN = 2000.0  # b = gain·[…]; THEORY 4.5 (OpenCOPTER) has 20 — see the module docstring for why 2000
@@ -61,6 +61,17 @@ def downstream_weight(sigma: np.ndarray, y: np.ndarray, skew_rad: float) -> np.n
     reach = np.where(np.abs(y) <= 1.0, sigma, sigma + 1.5 * np.sqrt(np.maximum(y * y - 1.0, 0.0)))
     f = sin2 / (sin2 + np.maximum(reach, 0.0) * _downstream_g(skew_rad))
     return np.where(sigma > 0.0, f, 0.0)
+
+
+def downstream_points(points_wind: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """σ and the three points (b, c, d) of the high-skew downstream solution (THEORY 5.3), for points (N, 3) in the
+    wind-aligned rotor frame (x upstream, z down): the edgewise adjoint theorem λ_DS(a) = λ(b, t − τ) + λ*(c, t − τ)
+    − λ*(d, t) with b = (−s0, y, z) where the stream line leaves the unit sphere, c = (s0, −y, z), d = (−x, −y, z),
+    s0 = sqrt(1 − y² − z²) (0 off the sphere) and σ = −x − s0 the distance downstream of the exit point."""
+    x, y, z = np.asarray(points_wind, dtype=float).T
+    s0 = np.where(y * y + z * z < 1.0, np.sqrt(np.clip(1.0 - y * y - z * z, 0.0, None)), 0.0)
+    inner = (np.column_stack([-s0, y, z]), np.column_stack([s0, -y, z]), np.column_stack([-x, -y, z]))
+    return -x - s0, inner
 
 
 def _nh_matrix(sset: StateSet, pts_int: np.ndarray, nu: np.ndarray, eta: np.ndarray, radial: str) -> np.ndarray:
@@ -150,25 +161,18 @@ class FieldMap:
             blocks += [np.hstack([uv[0] for uv in self.uv]), np.hstack([uv[1] for uv in self.uv])]
         self._stacked = np.vstack(blocks)
         self._weight_cache: tuple[float, np.ndarray] | None = None
-        # the high-skew downstream solution (THEORY 5.3): for points downstream of the unit sphere (σ > 0) the
-        # edgewise adjoint theorem, λ_DS(a) = λ(b, t − τ) + λ*(c, t − τ) − λ*(d, t), with b = (−s0, y, z) where the
-        # stream line leaves the sphere, c = (s0, −y, z), d = (−x, −y, z) (rotor frame, x upstream)
-        x, y, z = pts.T
+        # the high-skew downstream solution (THEORY 5.3) for points downstream of the unit sphere (σ > 0)
         if not downstream:
             self._down = np.zeros(0, dtype=int)
             self._down_maps = None
             self.sigma = np.full(pts.shape[0], -1.0)
             return
-        s0 = np.where(y * y + z * z < 1.0, np.sqrt(np.clip(1.0 - y * y - z * z, 0.0, None)), 0.0)
-        self.sigma = -x - s0
+        self.sigma, inner = downstream_points(pts)
         self._down = np.flatnonzero(self.sigma > 0.0)
         self._down_maps = None
         if self._down.size:
             d = self._down
-            b = np.column_stack([-s0[d], y[d], z[d]])
-            c = np.column_stack([s0[d], -y[d], z[d]])
-            dd = np.column_stack([-x[d], -y[d], z[d]])
-            self._down_maps = [FieldMap(model, q, nh_radial, in_plane=False, downstream=False) for q in (b, c, dd)]
+            self._down_maps = [FieldMap(model, q[d], nh_radial, in_plane=False, downstream=False) for q in inner]
 
     def _in_plane_maps(self, sset: StateSet, internal: np.ndarray) -> np.ndarray:
         """(2, N, size) maps α → (u, v) in the rotor frame: u_rotor = −u_internal, v_rotor = v_internal."""

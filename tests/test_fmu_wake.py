@@ -42,9 +42,9 @@ def _trimmed(path, thrust, freestream):
     return fmu
 
 
-def _adjoint_theorem(thrust, freestream):
-    """The steady wake at the probes from inflow_core (WakeMap at the probes' wind-frame positions, no high-skew
-    downstream solution: the FMU's tables hold none), hub frame [m/s]."""
+def _adjoint_theorem(thrust, freestream, downstream=True):
+    """The steady wake at the probes from inflow_core (WakeMap at the probes' wind-frame positions, THEORY 5.4 with
+    the high-skew downstream solution, or without it), hub frame [m/s]."""
     m = FiniteStateModel(4, 2)
     thrust, freestream = thrust * _K**4, tuple(v * _K for v in freestream)
     ct = thrust / (RHO * math.pi * R**2 * (OMEGA * R) ** 2)
@@ -56,7 +56,7 @@ def _adjoint_theorem(thrust, freestream):
     cb, sb = math.cos(beta), math.sin(beta)
     hub_to_wind = np.array([[cb, sb, 0.0], [-sb, cb, 0.0], [0.0, 0.0, 1.0]])
     pts = np.array([[p.x, p.y, p.z] for p in WAKE_PROBES]) / R
-    v = WakeMap(m, pts @ hub_to_wind.T, flow.skew_rad).steady_rotor(tc, ts, flow, downstream=False)
+    v = WakeMap(m, pts @ hub_to_wind.T, flow.skew_rad).steady_rotor(tc, ts, flow, downstream=downstream)
     return v @ hub_to_wind * (OMEGA * R), flow
 
 
@@ -74,15 +74,23 @@ def test_hover_wake_equals_the_adjoint_theorem(wake_fmu):
     assert ref[0, 2] > 0.0  # the tail lies in the downwash: w (down) positive
 
 
-@pytest.mark.parametrize("freestream", [(-10.0, 0.0, 0.0), (-30.0, 0.0, 0.0), (-20.0, -8.0, -1.0), (-5.0, 12.0, 2.0)])
-def test_forward_and_sideward_flight_wake_within_the_interpolation_error(wake_fmu, freestream):
-    """Off the table nodes the feet b and c are interpolated bilinearly in (tan χ, β_h): <= 2 % of the peak
-    (measured <= 1.2 % over χ = 48–82° and β = −23–5° for three probes with (6, 4), 0.5 % here)."""
+@pytest.mark.parametrize(("freestream", "downstream_matters"), [
+    ((-10.0, 0.0, 0.0), False), ((-30.0, 0.0, 0.0), True), ((-20.0, -8.0, -1.0), True), ((-5.0, 12.0, 2.0), False),
+])  # fmt: skip
+def test_forward_and_sideward_flight_wake_within_the_interpolation_error(wake_fmu, freestream, downstream_matters):
+    """Off the table nodes the tables are interpolated bilinearly in (tan χ, β_h): <= 2 % of the peak (measured
+    <= 1.2 % over χ = 48–82° and β = −23–5° for three probes with (6, 4), 0.1–0.5 % here).  At χ = 81° and 84° the
+    high-skew downstream solution moves the probes by 51–54 % of the peak (the tail's stream-line foot c lies
+    downstream of the disk): the FMU follows it, and would fail the bound without it."""
     _, path = wake_fmu
     fmu = _trimmed(path, 40000.0, freestream)
     ref, flow = _adjoint_theorem(40000.0, freestream)
     got = _probes(fmu)
-    assert np.max(np.abs(got - ref)) <= 0.02 * np.max(np.abs(ref)), (math.degrees(flow.skew_rad), got, ref)
+    peak = np.max(np.abs(ref))
+    assert np.max(np.abs(got - ref)) <= 0.02 * peak, (math.degrees(flow.skew_rad), got, ref)
+    if downstream_matters:
+        without, _ = _adjoint_theorem(40000.0, freestream, downstream=False)
+        assert np.max(np.abs(got - without)) > 0.2 * peak
 
 
 def test_thrust_step_in_hover_settles_on_the_new_wake(wake_fmu):

@@ -86,13 +86,29 @@ static void wake_delayed(const ModelData *m, const double *now, const double *hi
 #endif
 
 #if N_WAKE > 0
-/* v(a) = v(b+, t - T) + v*(c+, t - T) - v*(d, t) at every wake probe, hub frame [m/s] */
+/* bilinear interpolation of a node table of `len` numbers per node */
+static void wake_bilinear(const double *table, int p, int i, int j, int j1, double fc, double fb, int len, double *out)
+{
+    const double *c00 = table + ((size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA + j) * len;
+    const double *c01 = table + ((size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA + j1) * len;
+    const double *c10 = table + ((size_t)(p * WAKE_N_CHI + i + 1) * WAKE_N_BETA + j) * len;
+    const double *c11 = table + ((size_t)(p * WAKE_N_CHI + i + 1) * WAKE_N_BETA + j1) * len;
+    double w00 = (1.0 - fc) * (1.0 - fb), w01 = (1.0 - fc) * fb, w10 = fc * (1.0 - fb), w11 = fc * fb;
+    int k;
+    for (k = 0; k < len; k++) out[k] = w00 * c00[k] + w01 * c01[k] + w10 * c10[k] + w11 * c11[k];
+}
+
+/* v(a) = v_F(b+, t - T) + v*_F(c+, t - T) - v*_F(d, t) at every wake probe, hub frame [m/s]; each term with the
+ * high-skew downstream solution (rows 6-11 of T_WAKE_ROWS, wake_tables.WAKE_DS_ROWS) */
 void wake_outputs(ModelData *m, const double *hub_nh, double scale)
 {
-    double L_c_buf[N_C * N_C], L_s_buf[N_MAX * N_MAX], lam_now[N_ALL], xd[N_ALL], td[N_ALL], lam_d[N_ALL];
+    static const int row_lo[8] = {0, 3, 6, 7, 8, 9, 10, 11}, row_hi[8] = {3, 6, 7, 8, 9, 10, 11, 12};
+    static const int adjoint_src[8] = {0, 1, 0, 1, 1, 0, 1, 0};
+    double L_c_buf[N_C * N_C], L_s_buf[N_MAX * N_MAX], lam_now[N_ALL], vec[N_ALL], td[N_ALL];
+    double rows[WAKE_ROWS * N_ALL];
     const double *L_c = L_c_buf, *L_s = L_s_buf;
-    double chi = m->skew, sin_chi = sin(m->skew), bh, u, fc, fb;
-    int p, i, j, j1, k, c, s;
+    double chi = m->skew, sin_chi = sin(m->skew), bh, u, fc, fb, to_s;
+    int p, i, j, j1, k, g, r, s;
     SetTables t;
     if (m->l_cache_valid && m->l_cache_x == m->skew_x) {  /* the last step's L: the same X, the same matrices */
         L_c = m->l_cache_c;
@@ -114,39 +130,44 @@ void wake_outputs(ModelData *m, const double *hub_nh, double scale)
     fb = u - (double)j;
     j %= WAKE_N_BETA;
     j1 = (j + 1) % WAKE_N_BETA;
+    to_s = 1.0 / (m->v_t * m->rotor_speed);  /* path [R] -> delay [s] */
     for (p = 0; p < N_WAKE; p++) {
-        double back = T_WAKE_Z[p] / cos(chi) / (m->v_t * m->rotor_speed);  /* s / (V_T Omega) [s] */
-        double v[3] = {0.0, 0.0, 0.0}, yd[4], wd;
-        const double *corner[4];
-        double wc[4];
-        if (back > WAKE_HISTORY_S) { back = WAKE_HISTORY_S; m->clamp_count++; }  /* delay held at the history */
-        wake_delayed(m, hub_nh, m->hist_x, back, xd);
-        wake_delayed(m, m->tau_hub, m->hist_tau, back, td);
-        adjoint_hub(m, L_c, L_s, td, lam_d);
-        corner[0] = T_WAKE_BC + (((size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA + j) * 6) * N_ALL;
-        corner[1] = T_WAKE_BC + (((size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA + j1) * 6) * N_ALL;
-        corner[2] = T_WAKE_BC + (((size_t)(p * WAKE_N_CHI + i + 1) * WAKE_N_BETA + j) * 6) * N_ALL;
-        corner[3] = T_WAKE_BC + (((size_t)(p * WAKE_N_CHI + i + 1) * WAKE_N_BETA + j1) * 6) * N_ALL;
-        wc[0] = (1.0 - fc) * (1.0 - fb); wc[1] = (1.0 - fc) * fb; wc[2] = fc * (1.0 - fb); wc[3] = fc * fb;
-        for (k = 0; k < 4; k++) {
-            for (c = 0; c < 3; c++) {
-                const double *rb = corner[k] + c * N_ALL, *rc = corner[k] + (3 + c) * N_ALL;  /* terms b, c */
+        double v[3] = {0.0, 0.0, 0.0}, yd[4], wd, reach[2], path[8], s_path = T_WAKE_Z[p] / cos(chi);
+        int held = 0;
+        wake_bilinear(T_WAKE_ROWS, p, i, j, j1, fc, fb, WAKE_ROWS * N_ALL, rows);
+        wake_bilinear(T_WAKE_R, p, i, j, j1, fc, fb, 2, reach);
+        path[0] = path[1] = s_path;
+        path[2] = path[3] = s_path + reach[0];
+        path[4] = path[5] = s_path - reach[1] > 0.0 ? s_path - reach[1] : 0.0;  /* an adjoint advance stops at now */
+        path[6] = path[7] = 0.0;
+        for (g = 0; g < 8; g++) {
+            double back = path[g] * to_s;
+            if (back > WAKE_HISTORY_S) { back = WAKE_HISTORY_S; held = 1; }  /* delay held at the history */
+            if (adjoint_src[g]) {
+                wake_delayed(m, m->tau_hub, m->hist_tau, back, td);
+                adjoint_hub(m, L_c, L_s, td, vec);
+            } else {
+                wake_delayed(m, hub_nh, m->hist_x, back, vec);
+            }
+            for (r = row_lo[g]; r < row_hi[g]; r++) {
+                const double *row = rows + (size_t)r * N_ALL;
                 double acc = 0.0;
-                for (s = 0; s < N_ALL; s++) acc += rb[s] * xd[s] + rc[s] * lam_d[s];
-                v[c] += wc[k] * acc;
+                for (s = 0; s < N_ALL; s++) acc += row[s] * vec[s];
+                v[r < 6 ? r % 3 : 2] += acc;
             }
         }
+        m->clamp_count += held;  /* once per probe and step */
         for (k = 0; k < 4; k++) {
-            const double *r = T_WAKE_D + (size_t)(k * N_WAKE + p) * N_ALL;  /* rows NH, MD, u, v at d = -a */
+            const double *row = T_WAKE_D + (size_t)(k * N_WAKE + p) * N_ALL;  /* rows NH, MD, u, v at d = -a */
             double acc = 0.0;
-            for (s = 0; s < N_ALL; s++) acc += r[s] * lam_now[s];
+            for (s = 0; s < N_ALL; s++) acc += row[s] * lam_now[s];
             yd[k] = acc;
         }
         wd = md_weight(m, T_WD_X[p], T_WD_Y[p], T_WD_ETA[p], sin_chi, cos(m->beta), sin(m->beta));
         v[0] -= yd[2];
         v[1] -= yd[3];
         v[2] -= yd[0] + wd * (yd[1] - yd[0]);
-        for (c = 0; c < 3; c++) m->probe_uvw[3 * T_WAKE_SLOT[p] + c] = v[c] * scale;
+        for (k = 0; k < 3; k++) m->probe_uvw[3 * T_WAKE_SLOT[p] + k] = v[k] * scale;
     }
 }
 #endif
