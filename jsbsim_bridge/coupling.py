@@ -110,6 +110,14 @@ class FmuRotor:
         self._call("fmi3EnterInitializationMode", lambda: self.fmu.enterInitializationMode(startTime=0.0))
         self._call("fmi3SetFloat64", self.fmu.setFloat64, [self.vr["rotation_sense"]], [rotation_sense])
         self.initializing = True
+        self.rotation_sense = rotation_sense
+
+    def restart(self, inputs: dict[str, float]) -> dict:
+        """From any mode: reset, then start at t = 0 from the steady state of these inputs (step mode after)."""
+        if not getattr(self, "initializing", False):
+            self._call("fmi3Reset", self.fmu.reset)
+            self.enter_initialization(getattr(self, "rotation_sense", 1.0))
+        return self.exit_initialization(inputs)
 
     def preview(self, inputs: dict[str, float]) -> dict:
         """In initialisation mode: the FMU's steady state of these inputs (its initial unknowns)."""

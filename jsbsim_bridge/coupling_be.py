@@ -53,6 +53,13 @@ def rotor_spec(geom: RotorGeometry) -> BladeRotorSpec:
     )  # fmt: skip
 
 
+def hann_mean(samples) -> np.ndarray:
+    """The Hann-weighted mean of a history of vectors (its ends weighted least: the leakage of a periodic part falls
+    as the cube of the window's length, where a plain mean's falls as its first power)."""
+    w = np.hanning(len(samples) + 2)[1:-1]
+    return np.einsum("k,ki->i", w / w.sum(), np.asarray(samples))
+
+
 class TauProjection:
     """τ of the odd states from element normal forces at any blade azimuths (THEORY 2.3, the same sums as
     ``FiniteStateModel.tau_from_blade_forces``), in the FMU's ``tau`` order: odd cosine states, then odd sine."""
@@ -140,6 +147,13 @@ class BladeElementCoupling(Coupling):
         omega0 = geom.nominal_rpm * RPM_RAD_S
         self.passage_frames = max(1, round(2.0 * math.pi / (geom.blades * omega0 * frame_dt)))
         self.rev_frames = max(1, math.ceil(2.0 * math.pi / (omega0 * frame_dt)))
+        #: the trim's and the start's τ: a Hann-weighted mean over two revolutions of frames.  A passage mean over
+        #: whole frames (11 frames of an 11.1-frame passage) leaves about 1 % of the blades' rotating N_b/rev
+        #: pattern, whose m = N_b harmonics the FMU's steady state (the trim's preview) answers with V_m⁻¹ ≈ 20 times
+        #: the gain the dynamic model has at N_b Ω: with the passage mean the trim's disk inflow had a spread of
+        #: 5–6 m/s over the grid against 2 m/s in flight, and a hover released from it rolled and sank at once.
+        self.settle_window = 2 * self.rev_frames
+        self._tau_long: list[np.ndarray] = []
         #: the trim reads the body accelerations averaged over four revolutions of frames, Hann-weighted (the hub
         #: loads of two blades have a 2/rev part that one frame's value would alias into the residual; trim.py)
         self.residual_frames = 4 * self.rev_frames
@@ -147,6 +161,8 @@ class BladeElementCoupling(Coupling):
         #: the revolution mean behind it; 2 s leaves the residual's history below its tolerance (trim.py)
         self.settle_frames = max(int(round(2.0 / frame_dt)), 2 * self.rev_frames)
         self.loads: HubLoads | None = None
+        self._fmu_t: float | None = None  # the FMU's time in the current trim evaluation [s] (None: restart it)
+        self._fmu_t0 = 0.0  # the FMU's time at the flight's t = 0 [s]
 
     def controls(self) -> tuple[float, float, float]:
         """(θ_0, θ_1c, θ_1s) [rad] from FGRotor's control inputs (module docstring) through the cyclic mixing."""
@@ -201,11 +217,11 @@ class BladeElementCoupling(Coupling):
             for k in range(int(round(3.0 / self.frame_dt))):
                 loads = rotor.step(self.frame_dt, omega, rho, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
                                    (collective_rad, *cyc), inflow)  # fmt: skip
-                taus = [*taus[len(taus) + 1 - self.passage_frames :],
+                taus = [*taus[len(taus) + 1 - self.settle_window :],
                         self.projection(loads.normal_forces, loads.psi_blades, rho * omega**2 * self.spec.radius_m**4)]
                 out = self.fmu.preview({"rotor_speed": omega, "air_density": rho, "freestream_x": 0.0,
                                         "freestream_y": 0.0, "freestream_z": 0.0, "thrust": 0.0, "roll_moment": 0.0,
-                                        "pitch_moment": 0.0, "tau": np.mean(taus, axis=0)})  # fmt: skip
+                                        "pitch_moment": 0.0, "tau": hann_mean(taus)})  # fmt: skip
                 inflow.update(out["disk_inflow"])
                 if k >= int(round(2.0 / self.frame_dt)):
                     moments.append(loads.moment[:2])
@@ -234,7 +250,13 @@ class BladeElementCoupling(Coupling):
         scale = rho * omega**2 * self.spec.radius_m**4
         self.tau = self.projection(loads.normal_forces, loads.psi_blades, scale)
         self._tau_history = [*self._tau_history[len(self._tau_history) + 1 - self.passage_frames :], self.tau]
+        self._tau_long = [*self._tau_long[len(self._tau_long) + 1 - self.settle_window :], self.tau]
         self.loads = loads
+
+    def settled_tau(self) -> np.ndarray:
+        """τ Hann-weighted over the last two revolutions of frames (``settle_window``): the FMU's steady input in
+        the trim and at the start, free of the blades' rotating pattern."""
+        return hann_mean(self._tau_long) if self._tau_long else self.tau
 
     def passage_tau(self) -> np.ndarray:
         """τ averaged over the last blade passage (the FMU's input; see ``_tau_history``)."""
@@ -253,24 +275,41 @@ class BladeElementCoupling(Coupling):
 
     def begin_settle(self) -> None:
         """Before each trim evaluation: the blades back to azimuth 0 (their flapping kept), so that an evaluation
-        is a function of the controls alone and the Newton differences see no phase noise.  (With the Hann-weighted
-        residual the hover trim converged without it too, in 3 iterations against 6.)"""
+        is a function of the controls alone and the Newton differences see no phase noise, and the FMU restarted
+        at its first frame."""
         self.rotor.psi = 0.0
+        self._fmu_t = None
 
     def trim_frame(self) -> None:
-        """A settling frame of the trim: the blades advance (their flapping settles), the FMU gives the steady
-        inflow of their loads."""
+        """A settling frame of the trim: the blades advance (their flapping settles) and the FMU steps as in
+        flight, from the steady state of the blades' loads at the evaluation's first frame.
+
+        The trim's rotor and inflow are the flight's: a steady preview each frame (the FMU's initialisation mode)
+        answers the loads' rotating N_b/rev pattern in phase and in full, where the dynamic model at N_b Ω lags and
+        attenuates it, so the blades felt more of their own inflow in the trim than in flight.  Measured in hover
+        with the body frozen: released from a trim on previews, the thrust rose by 20 % within half a revolution
+        and the aircraft rolled and sank or climbed at once."""
         self._rotor_step(self.frame_dt)
-        self.last = self.fmu.preview(self.fmu_inputs(self.passage_tau()))
+        if self._fmu_t is None:
+            self.last = self.fmu.restart(self.fmu_inputs(self.settled_tau()))
+            self._fmu_t, self._fmu_steps = 0.0, 0
+        else:
+            self.last = self.fmu.step(self._fmu_t, self.frame_dt, self.fmu_inputs())
+            self._fmu_steps += 1
+            self._fmu_t = self._fmu_steps * self.frame_dt
         self._after_fmu()
 
     def start(self) -> None:
-        self.last = self.fmu.exit_initialization(self.fmu_inputs(self.passage_tau()))
+        """The flight goes on from the last trim evaluation's state: blades, τ history and the FMU's states."""
+        if self._fmu_t is None:  # no trim evaluation ran: start from the steady state
+            self.last = self.fmu.restart(self.fmu_inputs(self.settled_tau()))
+            self._fmu_t = 0.0
+        self._fmu_t0 = self._fmu_t
         self._after_fmu()
 
     def frame(self, t: float, dt: float) -> dict:
         self._rotor_step(dt)
-        self.last = self.fmu.step(t, dt, self.fmu_inputs())
+        self.last = self.fmu.step(self._fmu_t0 + t, dt, self.fmu_inputs())
         self._after_fmu()
         return self.last
 

@@ -79,8 +79,9 @@ def test_the_rotor_spec_comes_from_the_installed_files():
 def test_a_hover_with_the_blade_element_rotor_trims_and_flies(tmp_path):
     """--rotor blade-element, (4, 2), hover: the trim converges (every weighted residual below 0.016 ft/s²), the
     blades carry the weight through the hub (the shrunk FGRotor main rotor carries nothing), and 1 s of flight
-    stays finite with small body rates.  Not yet shown (README): a 30 s hover held; the 2-bladed rotor on a 15 %
-    hinge offset shakes the body at 2/rev, and the aircraft drifts (0.3 ft/s after 1 s, 7 ft/s after 10 s)."""
+    stays finite with small body rates and holds its height: the trim's rotor and inflow are the flight's (the FMU
+    steps in the trim too).  Not yet shown (README): a 30 s hover held; the 2-bladed rotor on a 15 % hinge offset
+    shakes the body at 2/rev, and with the AFCS a roll oscillation grows after about 4 s."""
     from jsbsim_bridge.scenario import Initial, Scenario
     from jsbsim_bridge.sim import RunOptions, run
 
@@ -98,6 +99,7 @@ def test_a_hover_with_the_blade_element_rotor_trims_and_flies(tmp_path):
     # the 2/rev shaking of two blades on a 15 % offset: measured 0.06 rad/s; a sign error in the hub moments or the
     # cyclic gives rates of 1 rad/s within the second (seen while building it)
     assert max(abs(float(r["p_rps"])) for r in rows) < 0.2
-    # after 1 s: measured w 0.38 and v 0.27 ft/s (the drift the README reports); 1 ft/s bounds it at 3 times that
-    assert abs(float(rows[-1]["w_fps"])) < 1.0 and abs(float(rows[-1]["v_fps"])) < 1.0
+    # after 1 s: measured w 0.002 and v 0.08 ft/s.  With the trim on the FMU's steady previews (each frame's
+    # steady inflow of the loads) w was 0.38 ft/s: the 0.05 ft/s bound fails on that mismatch; v bounds the roll drift
+    assert abs(float(rows[-1]["w_fps"])) < 0.05 and abs(float(rows[-1]["v_fps"])) < 1.0
     assert float(rows[-1]["thrust_lbs"]) < 0.01  # FGRotor's main rotor, shrunk out of the way: 7e-4 lbf
