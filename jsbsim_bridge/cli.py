@@ -27,6 +27,12 @@ def register(sub) -> None:
     c.add_argument("runs", nargs="+", metavar="LABEL=FOLDER", help="a label and a run's output folder")
     c.add_argument("--out", type=Path, required=True, help="the PNG to write")
     c.set_defaults(execute=run_compare)
+    r = sub.add_parser("rotors", help="fly scenarios with FGRotor and with the blade-element rotor, compared")
+    r.add_argument("scenarios", nargs="*", help="scenario names (default: all in scenarios/)")
+    r.add_argument("--odd", type=int, default=4, help="highest odd harmonic M_o (default 4)")
+    r.add_argument("--even", default="2", help="highest even harmonic M_e or 'none' (default 2)")
+    r.add_argument("--out", type=Path, default=Path("results") / "rotors", help="output folder")
+    r.set_defaults(execute=run_rotors)
 
 
 def run_compare(args) -> int:
@@ -44,6 +50,30 @@ def run_compare(args) -> int:
     return 0
 
 
+def _even(value):
+    from inflow_core.errors import InflowConfigError
+
+    if str(value).lower() == "none":
+        return None
+    try:
+        return int(value)
+    except ValueError:
+        raise InflowConfigError(f"--even {value!r} must be an integer or 'none'") from None
+
+
+def run_rotors(args) -> int:
+    from .rotors import compare_rotors, markdown
+    from .scenario import available_scenarios, find_scenario
+
+    names = args.scenarios or available_scenarios()
+    for name in names:
+        find_scenario(name)  # an unknown name fails before any flight
+    rows = compare_rotors(names, args.out, odd=args.odd, even=_even(args.even))
+    print(markdown(rows))
+    print(f"figures and rotors.md in {args.out}/", file=sys.stderr)
+    return 0 if all(r["exit"] == "completed" for r in rows) else 1
+
+
 def run_sim(args) -> int:
     from inflow_core.errors import InflowConfigError
 
@@ -51,11 +81,7 @@ def run_sim(args) -> int:
     from .sim import RunOptions, run, summary_text
 
     scenario = load_scenario(find_scenario(args.scenario))
-    even = None if str(args.even).lower() == "none" else args.even
-    try:
-        even = None if even is None else int(even)
-    except ValueError:
-        raise InflowConfigError(f"--even {args.even!r} must be an integer or 'none'") from None
+    even = _even(args.even)
     if args.duration is not None and not (args.duration > 0):
         raise InflowConfigError(f"--duration {args.duration!r} must be > 0")
     out = args.out if args.out is not None else Path("results") / "sim" / scenario.name

@@ -53,6 +53,15 @@ def rotor_spec(geom: RotorGeometry) -> BladeRotorSpec:
     )  # fmt: skip
 
 
+#: the AFCS's pitch-rate gain with this rotor, relative to the ah1s's (tuned on FGRotor).  With the stock gain the
+#: coupled pitch, roll and flapping motion of a hover diverges (the roll rate's spread grew 1.45 times a second; the
+#: roll-rate gain at zero changes nothing, the pitch-rate gain at 0.5 or 0.25 holds 12 s).  The blade-element
+#: rotor's own pitch damping is 1.7 times FGRotor's (M_q −3.8 against −2.2 rad/s² per rad/s; README), so with half
+#: the gain the closed loop's pitch damping, M_q + K M_lon = −3.8 − 0.36 × 2.8 = −4.8, is still FGRotor's with the
+#: full gain (−2.2 − 0.73 × 3.3 = −4.7).
+AFCS_PITCH_RATE_SCALE = 0.5
+
+
 def hann_mean(samples) -> np.ndarray:
     """The Hann-weighted mean of a history of vectors (its ends weighted least: the leakage of a periodic part falls
     as the cube of the window's length, where a plain mean's falls as its first power)."""

@@ -23,7 +23,7 @@ import numpy as np
 from .aircraft import DERIVED, derive, rotor_geometry
 from .budget import BudgetMiss, BudgetMonitor
 from .coupling import PROBES, BridgeError, Coupling, FmuRotor, fmu_spec
-from .coupling_be import BladeElementCoupling
+from .coupling_be import AFCS_PITCH_RATE_SCALE, BladeElementCoupling
 from .rotor_speed import RotorSpeed
 from .scenario import Scenario
 from .trim import residual as trim_residual
@@ -166,6 +166,9 @@ def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
         _checked_set(fdm, "ap/afcs/lateral-trim", fdm["fcs/lateral-gain"])
         for ch in ("roll", "pitch", "yaw"):
             _checked_set(fdm, f"ap/afcs/{ch}-channel-active-norm", 1.0)
+        if blade_element:  # the AFCS's pitch-rate gain for the blade-element rotor (coupling_be.AFCS_PITCH_RATE_SCALE)
+            gain = "ap/afcs/adj/pitch-rate-ctrl-gain"
+            _checked_set(fdm, gain, fdm[gain] * AFCS_PITCH_RATE_SCALE)
     coupling.start()
     return fdm, coupling, result, rotor
 
