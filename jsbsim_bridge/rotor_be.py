@@ -49,13 +49,6 @@ import numpy as np
 from .blade_element import airfoil
 
 
-def _cross(a, b) -> np.ndarray:
-    """a × b over the last axis (broadcast): numpy's cross costs ~40 µs a call in its axis handling, this ~4 µs."""
-    a, b = np.asarray(a), np.asarray(b)
-    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)  # fmt: skip
-
-
 @dataclass(frozen=True)
 class BladeRotorSpec:
     blades: int
@@ -117,69 +110,77 @@ class BladeRotor:
         self._history: list[tuple[np.ndarray, np.ndarray]] = []
 
     # ---- kinematics and loads at one instant --------------------------------------------------------------------
-    def _frames(self, psi_b: np.ndarray, beta: np.ndarray):
-        s = self.spec.rotation_sense
-        c, sn = np.cos(psi_b), np.sin(psi_b)
+    def _azimuths(self, psi0: float, step_rad: float, count: int, controls, inflow) -> list[tuple]:
+        """What depends on the azimuth alone, at the azimuths psi0 + k step_rad, k < count (the evaluations of a
+        frame all fall on them): cos ψ and sin ψ, e_r and e_ψ (B, 3), the pitch θ (B, E) and the inflow w (B, E)
+        of every blade, with one inflow call for the frame."""
+        sp = self.spec
+        s = sp.rotation_sense
+        psi = psi0 + step_rad * np.arange(count)[:, None] + self._offsets[None, :]  # (count, B)
+        c, sn = np.cos(psi), np.sin(psi)
         zero = np.zeros_like(c)
         e_r = np.stack([-c, s * sn, zero], axis=-1)
         e_psi = np.stack([sn, s * c, zero], axis=-1)
-        e_z = np.array([0.0, 0.0, 1.0])
-        cb, sb = np.cos(beta)[:, None], np.sin(beta)[:, None]
-        b = cb * e_r - sb * e_z
-        t = -sb * e_r - cb * e_z
-        return e_r, e_psi, b, t
-
-    def _evaluate(self, psi0, beta, beta_dot, omega, rho_air, v_air, rate_ops, controls, inflow):
-        """β̈ per blade and the loads at this instant.  rate_ops = (Wᵀ, Aᵀ): ω × v = v Wᵀ and ω̇ × v + ω × (ω × v)
-        = v Aᵀ for row vectors v (``_rate_operators``)."""
-        sp = self.spec
-        wt, at = rate_ops
-        psi_b = psi0 + self._offsets
-        e_r, e_psi, b, t = self._frames(psi_b, beta)
-        e = sp.hinge_offset_m
-        rho = self.rho_m[None, :, None]  # (1, E, 1)
-        cb, sb = np.cos(beta), np.sin(beta)
-        # points and their velocity relative to the hub axes (B, E, 3)
-        x = e * e_r[:, None, :] + rho * b[:, None, :]
-        bdot = omega * cb[:, None] * e_psi + beta_dot[:, None] * t  # ∂b/∂ψ Ω + ∂b/∂β β̇
-        xdot = e * omega * e_psi[:, None, :] + rho * bdot[:, None, :]
-        w = inflow(self.r_bar, psi_b)  # (B, E) induced velocity down the shaft [m/s]
-        air = v_air - xdot - x @ wt  # the air relative to each point, less the induced velocity (below)
-        air[..., 2] += w
-        ut = -np.einsum("bek,bk->be", air, e_psi)
-        up = -np.einsum("bek,bk->be", air, t)
         th0, th1c, th1s = controls
-        theta = (th0 + sp.twist_rad * (self.r_bar[None, :] - sp.twist_zero_at)
-                 + (th1c * np.cos(psi_b) + th1s * np.sin(psi_b))[:, None])  # fmt: skip
+        theta = th0 + sp.twist_rad * (self.r_bar - sp.twist_zero_at) + (th1c * c + th1s * sn)[..., None]
+        w = inflow(self.r_bar, psi.ravel()).reshape(count, sp.blades, -1)  # down the shaft [m/s]
+        return [(psi[k], c[k], e_r[k], e_psi[k], theta[k], w[k]) for k in range(count)]
+
+    def _evaluate(self, az, beta, beta_dot, omega, rho_air, v_air, rates, rates_dot, rate_ops):
+        """β̈ per blade and the loads at one instant (az from ``_azimuths``).
+
+        The products of the blade frame are worked out once (module docstring's vectors; s the rotation sense):
+        e_r × e_ψ = −s e_z, e_z × e_ψ = s e_r, b × e_ψ = s t, e_r × t = −s cos β e_ψ, b × t = −s e_ψ (the flap
+        axis), e_ψ × t = s b.  The vector form with every product formed is the test oracle
+        (tests/rotor_be_reference.py)."""
+        sp = self.spec
+        s = sp.rotation_sense
+        psi_b, c_psi, e_r, e_psi, theta, w_in = az
+        wt, at = rate_ops
+        e = sp.hinge_offset_m
+        rho = self.rho_m  # (E,) from the hinge
+        cb, sb = np.cos(beta), np.sin(beta)
+        t = -sb[:, None] * e_r
+        t[:, 2] -= cb
+        b = cb[:, None] * e_r
+        b[:, 2] -= sb
+        w_t, w_b, w_e = t @ rates, b @ rates, e_psi @ rates  # ω·t, ω·b, ω·e_ψ (B,)
+        # U_T = −(V − ẋ − ω×x)·e_ψ and U_P = −(V − ẋ − ω×x + w e_z)·t, with ẋ·e_ψ = eΩ + ρΩ cos β, ẋ·t = ρβ̇,
+        # (ω×x)·e_ψ = e ω·(e_r×e_ψ) + ρ ω·(b×e_ψ) = −s e ω_z + s ρ ω·t, (ω×x)·t = −s e cos β ω·e_ψ − s ρ ω·e_ψ
+        ut = (omega * (e + rho[None, :] * cb[:, None]) - (e_psi @ v_air)[:, None]
+              + s * (-e * rates[2] + rho[None, :] * w_t[:, None]))  # fmt: skip
+        up = (rho[None, :] * beta_dot[:, None] - (t @ v_air)[:, None] + cb[:, None] * w_in
+              - s * w_e[:, None] * (e * cb[:, None] + rho[None, :]))  # fmt: skip
         phi = np.arctan2(up, ut)
         cl, cd = airfoil(theta - phi)
-        q = 0.5 * rho_air * (ut * ut + up * up) * sp.chord_m * self.dr_m[None, :]
+        q = (0.5 * rho_air * sp.chord_m) * (ut * ut + up * up) * self.dr_m
         cphi, sphi = np.cos(phi), np.sin(phi)
         fn = q * (cl * cphi - cd * sphi)  # along t (up) [N]
         fd = q * (cl * sphi + cd * cphi)  # against e_psi [N]
-        # per blade: the air force and its first moment along the blade (f_air = fn t − fd e_ψ at every element)
         fn_sum, fd_sum = fn.sum(axis=1), fd.sum(axis=1)
-        fn_mom, fd_mom = fn @ self.rho_m, fd @ self.rho_m  # ∫ ρ F dρ
-        f_air = fn_sum[:, None] * t - fd_sum[:, None] * e_psi  # (B, 3)
-        f_air_mom = fn_mom[:, None] * t - fd_mom[:, None] * e_psi
-        # the flap equation (module docstring)
-        w_x_epsi_t = np.einsum("bk,bk->b", e_psi @ wt, t)
-        inertia = omega**2 * sb * cb + 2 * omega * cb * w_x_epsi_t + np.einsum("bk,bk->b", b @ at, t)
-        offset = omega**2 * sb + 2 * omega * w_x_epsi_t + np.einsum("bk,bk->b", e_r @ at, t)
+        fn_mom, fd_mom = fn @ rho, fd @ rho  # ∫ ρ F dρ
+        # the flap equation (module docstring): (ω×e_ψ)·t = s ω·b, (ω̇×b)·t = −s ω̇·e_ψ, (ω×(ω×b))·t = (ω·b)(ω·t),
+        # (ω̇×e_r)·t = −s cos β ω̇·e_ψ, (ω×(ω×e_r))·t = (ω·e_r)(ω·t) + |ω|² sin β
+        wd_e = e_psi @ rates_dot
+        inertia = omega**2 * sb * cb + 2 * omega * cb * s * w_b - s * wd_e + w_b * w_t
+        offset = (omega**2 * sb + 2 * omega * s * w_b - s * cb * wd_e + (e_r @ rates) * w_t
+                  + float(rates @ rates) * sb)  # fmt: skip
         beta_ddot = (fn_mom - sp.flap_spring_nm_rad * beta - e * sp.flap_mass_moment_kgm * offset
                      - sp.flap_inertia_kgm2 * inertia) / sp.flap_inertia_kgm2  # fmt: skip
-        # the blade's ∫ a dm (its S_β part): ρ-weighted b̈ + 2ω×ḃ + ω̇×b + ω×(ω×b)
-        bddot = (-omega**2 * cb[:, None] * e_r - 2 * omega * (beta_dot * sb)[:, None] * e_psi
-                 - (beta_dot**2)[:, None] * b + beta_ddot[:, None] * t)  # fmt: skip
-        acc = bddot + 2 * bdot @ wt + b @ at
+        # the blade's ∫ a dm (its S_β part): b̈ + 2ω×ḃ + ω̇×b + ω×(ω×b), ḃ = Ω cos β e_ψ + β̇ t
+        bdot = (omega * cb)[:, None] * e_psi + beta_dot[:, None] * t
+        acc = (-omega**2 * cb[:, None] * e_r - (2 * omega * beta_dot * sb)[:, None] * e_psi
+               - (beta_dot**2)[:, None] * b + beta_ddot[:, None] * t + 2 * bdot @ wt + b @ at)  # fmt: skip
+        f_air = fn_sum[:, None] * t - fd_sum[:, None] * e_psi
         f_hinge = f_air - sp.flap_mass_moment_kgm * acc  # what each blade exerts on the hub (B, 3)
-        m_hinge = _cross(b, f_air_mom)  # the air moment about the hinge, Σ ρ b × F (B, 3)
-        e_f = _cross(b, t)  # the flap axis
-        m_pass = m_hinge - np.einsum("bk,bk->b", m_hinge, e_f)[:, None] * e_f
-        moment = np.sum(_cross(e * e_r, f_hinge) + m_pass, axis=0)
-        # torque against the rotation: the rotor turns about −s e_z, so the drag moment along s e_z opposes it;
-        # Σ x × F = e e_r × Σ F + b × Σ ρ F
-        torque = float(np.sum(_cross(e * e_r, f_air)[:, 2] + m_hinge[:, 2]) * sp.rotation_sense)
+        # moment about the hub centre: e e_r × F_hinge (e_r has no z) plus the air moment about the hinge less its
+        # flap component, b × ∫ρF = −s ∫ρF_n e_ψ − s ∫ρF_d t, of which −s ∫ρF_d t passes the hinge
+        m_pass = (-s * fd_mom)[:, None] * t
+        arm = e * e_r  # (B, 3), no z
+        moment = (m_pass + np.column_stack([arm[:, 1] * f_hinge[:, 2], -arm[:, 0] * f_hinge[:, 2],
+                                            arm[:, 0] * f_hinge[:, 1] - arm[:, 1] * f_hinge[:, 0]])).sum(axis=0)
+        # the drag torque against the rotation: s [e e_r × F_air + b × ∫ρF]_z, with (b × ∫ρF)_z = s ∫ρF_d cos β
+        torque = float(s * (arm[:, 0] * f_air[:, 1] - arm[:, 1] * f_air[:, 0] + s * fd_mom * cb).sum())
         return beta_ddot, f_hinge.sum(axis=0), moment, torque, fn, psi_b
 
     @staticmethod
@@ -207,21 +208,22 @@ class BladeRotor:
         h = dt / n
         force, moment, torque = np.zeros(3), np.zeros(3), 0.0
         fns, psis = [], []
-        args = (omega, rho_air, v, self._rate_operators(w, wd), controls, inflow)
-        for _ in range(n):
-            a1, f1, m1, q1, fn1, p1 = self._evaluate(self.psi, self.beta, self.beta_dot, *args)
+        az = self._azimuths(self.psi, omega * h, n + 1, controls, inflow)  # sub-step k runs from az[k] to az[k+1]
+        args = (omega, rho_air, v, w, wd, self._rate_operators(w, wd))
+        for k in range(n):
+            a1, f1, m1, q1, fn1, p1 = self._evaluate(az[k], self.beta, self.beta_dot, *args)
             beta_p = self.beta + h * self.beta_dot
             bdot_p = self.beta_dot + h * a1
-            a2, f2, m2, q2, fn2, p2 = self._evaluate(self.psi + omega * h, beta_p, bdot_p, *args)
+            a2, f2, m2, q2, fn2, p2 = self._evaluate(az[k + 1], beta_p, bdot_p, *args)
             self.beta = self.beta + 0.5 * h * (self.beta_dot + bdot_p)
             self.beta_dot = self.beta_dot + 0.5 * h * (a1 + a2)
-            self.psi = (self.psi + omega * h) % (2.0 * math.pi)
-            self._history.append((self.psi + self._offsets, self.beta.copy()))
+            self._history.append((p2, self.beta.copy()))
             force += 0.5 * (f1 + f2) / n
             moment += 0.5 * (m1 + m2) / n
             torque += 0.5 * (q1 + q2) / n
             fns += [fn1, fn2]
             psis += [p1, p2]
+        self.psi = (self.psi + omega * dt) % (2.0 * math.pi)
         del self._history[: max(0, len(self._history) - math.ceil(2.0 * math.pi / (omega * h)))]
         if not (np.all(np.isfinite(self.beta)) and np.all(np.isfinite(force)) and np.all(np.isfinite(moment))):
             raise ValueError("the blade-element rotor produced non-finite flapping or loads")

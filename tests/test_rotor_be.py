@@ -143,3 +143,32 @@ def test_bad_input_is_refused():
     rotor = BladeRotor(_spec())
     with pytest.raises(ValueError, match="omega"):
         rotor.step(DT, 0.0, 1.2, (0, 0, 0), (0, 0, 0), (0, 0, 0), (0, 0, 0), _uniform(0.0))
+
+
+@pytest.mark.parametrize("sense", [1.0, -1.0])
+def test_step_equals_the_vector_form_oracle(sense):
+    """The production evaluation has the blade frame's products worked out by hand; the oracle forms every cross
+    product (tests/rotor_be_reference.py, the first implementation).  40 frames with random free stream, body rates
+    and angular accelerations, a flap spring, both rotation senses: loads, normal forces and flapping agree to
+    1e-12 relative (measured 6e-14: the same terms, grouped differently)."""
+    import dataclasses
+
+    from rotor_be_reference import ReferenceBladeRotor
+
+    from jsbsim_bridge.aircraft import rotor_geometry
+    from jsbsim_bridge.coupling_be import DiskGridInflow, rotor_spec
+
+    rng = np.random.default_rng(1)
+    spec = dataclasses.replace(rotor_spec(rotor_geometry()), rotation_sense=sense, flap_spring_nm_rad=5000.0)
+    fast, ref = BladeRotor(spec), ReferenceBladeRotor(spec)
+    inflow = DiskGridInflow(10, 24, sense)
+    inflow.w = rng.uniform(5.0, 15.0, (10, 24))
+    for rotor in (fast, ref):
+        rotor.psi, rotor.beta, rotor.beta_dot = 1.234, np.array([0.05, 0.02]), np.array([0.3, -0.2])
+    for _ in range(40):
+        args = (1 / 120, 33.9, 1.2, rng.normal(0, 10, 3), rng.normal(0, 0.3, 3), rng.normal(0, 2, 3),
+                (0.27, 0.02, -0.03), inflow)  # fmt: skip
+        a, b = fast.step(*args), ref.step(*args)
+        for x, y in ((a.force, b.force), (a.moment, b.moment), (a.torque_nm, b.torque_nm),
+                     (a.normal_forces, b.normal_forces), (fast.beta, ref.beta), (fast.beta_dot, ref.beta_dot)):
+            assert np.max(np.abs(np.asarray(x) - y)) <= 1e-12 * np.max(np.abs(y))
