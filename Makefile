@@ -27,3 +27,5 @@ clean:
 bench: install
 	$(BIN)/python -m pip install --quiet -e '.[dev,peers]' || echo 'peers not installed: the bench runs without them'
 	$(BIN)/rotor-inflow bench --out results
+	# the blade-element rotor plus the inflow per 120 Hz frame in the bridge (summary.json: inflow_step_us)
+	$(BIN)/rotor-inflow sim hover --rotor blade-element --odd 4 --even 2 --duration 30 --out results/bench_blade_element

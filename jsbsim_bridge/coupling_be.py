@@ -14,8 +14,9 @@ the rotation direction, s the rotation sense), through a 2 × 2 cyclic mixing th
 the inflow's cross-coupling (``identify_mixing``, ``refine_mixing``).  θ_0 = collective at the root, with FGRotor's
 linear twist.
 
-What is not yet right (README): the two-bladed rotor on the data's 15 % hinge offset shakes the body at 2/rev, and
-with the AFCS tuned on FGRotor a hover does not hold.
+The trim steps the FMU as the flight does (``trim_frame``), and the AFCS's pitch-rate gain is halved for this rotor
+(``AFCS_PITCH_RATE_SCALE``).  What is not yet right (README): the two-bladed rotor on the data's 15 % hinge offset
+shakes the body at 2/rev, and the mixing is identified at the trim point only (an acceleration to 100 kt rolls off).
 """
 
 from __future__ import annotations

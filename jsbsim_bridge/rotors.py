@@ -55,8 +55,8 @@ def markdown(rows: list[dict]) -> str:
              f(r.get("height_change_ft"), "+.1f"), f(r.get("max_pitch_change_deg"), ".2f"),
              f(r.get("max_roll_change_deg"), ".2f"), f(r.get("heading_change_deg"), "+.2f"),
              f(r.get("step_p99_us"), ".0f")] for r in rows]  # fmt: skip
-    return markdown_table(["scenario", "rotor", "exit", "trim it.", "speed [kt]", "Δh [ft]", "max |Δθ| [°]",
-                           "max |Δφ| [°]", "Δψ [°]", "p99 step [µs]"], body)  # fmt: skip
+    return markdown_table(["scenario", "rotor", "exit", "trim it.", "speed [kt]", "Δh [ft]", "Δθ max [°]",
+                           "Δφ max [°]", "Δψ end [°]", "p99 step [µs]"], body)  # fmt: skip
 
 
 def compare_rotors(names, out: Path, odd: int = 4, even: int | None = 2, fmu_cache: Path | None = None) -> list[dict]:

@@ -103,3 +103,48 @@ def test_a_hover_with_the_blade_element_rotor_trims_and_flies(tmp_path):
     # steady inflow of the loads) w was 0.38 ft/s: the 0.05 ft/s bound fails on that mismatch; v bounds the roll drift
     assert abs(float(rows[-1]["w_fps"])) < 0.05 and abs(float(rows[-1]["v_fps"])) < 1.0
     assert float(rows[-1]["thrust_lbs"]) < 0.01  # FGRotor's main rotor, shrunk out of the way: 7e-4 lbf
+
+
+def test_level_flight_with_the_blade_element_rotor_trims_and_holds(tmp_path):
+    """--rotor blade-element, (4, 2), 60 kt level with the AFCS: the trim converges and 2 s of flight hold the trim
+    (measured over 15 s: +0.5 kt, −1.8 ft, attitudes within 0.15°; over 2 s +0.04 kt, −0.06 ft, 0.1°).  The bounds
+    (0.5 kt, 2 ft, 0.5°) are ten times that: a trim that missed by its own tolerance, 0.016 ft/s², would move the
+    speed by 0.02 kt in 2 s; a sign error in the cyclic or the hub moments departs by degrees within the second."""
+    import csv
+
+    from jsbsim_bridge.scenario import Initial, Scenario
+    from jsbsim_bridge.sim import RunOptions, run
+
+    scenario = Scenario(name="t", description="", duration_s=2.0, rate_hz=120, budget_us=1e6, on_miss="count",
+                        afcs=True, fixed_rpm=True, initial=Initial(500.0, 60.0), inputs=(), power_off_at_s=None)
+    summary = run(scenario, RunOptions(out=tmp_path, odd=4, even=2, rotor="blade-element",
+                                       fmu_cache=tmp_path / "fmu"))  # fmt: skip
+    assert summary["exit_reason"] == "completed"
+    assert max(abs(v) for v in summary["trim"]["residual"]) < 0.016
+    with (tmp_path / "frames.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    first, last = rows[0], rows[-1]
+    assert abs(float(last["vc_kt"]) - float(first["vc_kt"])) < 0.5
+    assert abs(float(last["h_ft"]) - float(first["h_ft"])) < 2.0
+    for k in ("theta_deg", "phi_deg"):
+        assert max(abs(float(r[k]) - float(first[k])) for r in rows) < 0.5
+
+
+def test_rotor_comparison_rows_and_table(tmp_path):
+    """``rotor-inflow rotors``' row of one run from its summary and frames.csv: the speed at both ends, the height
+    change, the largest attitude excursions and the heading change across north (359° → 2° is +3°)."""
+    from jsbsim_bridge.rotors import markdown, run_row
+
+    cols = ("t_s", "vc_kt", "h_ft", "theta_deg", "phi_deg", "psi_deg", "w_fps")
+    data = [(0.1, 60.0, 500.0, -1.0, 0.5, 359.0, 0.0), (0.2, 61.0, 498.0, -3.0, -0.5, 1.0, 0.0),
+            (0.3, 62.0, 497.5, -2.0, 0.0, 2.0, 0.0)]  # fmt: skip
+    (tmp_path / "frames.csv").write_text(",".join(cols) + "\n" + "\n".join(",".join(map(str, r)) for r in data))
+    summary = {"exit_reason": "completed", "trim": {"iterations": 3}, "inflow_step_us": {"p50": 900.0, "p99": 1500.0}}
+    row = run_row("s", "blade-element", summary, tmp_path)
+    assert row["speed_start_kt"] == 60.0 and row["speed_end_kt"] == 62.0
+    assert row["height_change_ft"] == pytest.approx(-2.5)
+    assert row["max_pitch_change_deg"] == pytest.approx(2.0) and row["max_roll_change_deg"] == pytest.approx(1.0)
+    assert row["heading_change_deg"] == pytest.approx(3.0)
+    table = markdown([row, {"scenario": "t", "rotor": "fgrotor", "exit": "error: x"}])
+    assert table.count("\n") == 3 and "60.0 → 62.0" in table and "| t | fgrotor | error: x | — |" in table
+    assert all(line.count("|") == 11 for line in table.splitlines())  # no stray column separators
