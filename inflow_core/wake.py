@@ -205,8 +205,9 @@ def rotor_wake_terms(model: FiniteStateModel, points_rotor, skew_rad: float, dow
 
     The downstream terms carry only the normal component (THEORY 5.3 has no in-plane form).  For the adjoint terms
     the advance t − s + r is truncated to the present where it passes it (a negative path): the adjoint is
-    quasi-steady anyway, and in steady flow the truncation is exact; OC-doc uses the state one revolution earlier,
-    which has no steady limit of its own.  Terms with the same source and path are summed.
+    quasi-steady anyway, and in steady flow the truncation is exact.  OC-doc uses the state one revolution earlier
+    (t − 2π) instead, also exact in steady flow; the present is the newer of the two.  Terms with the same source
+    and path are summed.
     """
     wm = WakeMap(model, points_rotor, skew_rad)
     n_pts = wm.points.shape[0]
