@@ -181,3 +181,14 @@ def test_bench_quick_smoke(tmp_path, capsys):
     assert f"| C doStep from a C host (no Python) | {figures['inflow_step_c_us_median']:.3g} |" in table
     assert figures["fmu_instance_bytes_with_wake_history"] > figures["fmu_instance_bytes"] + 300 * 136 * 8
     assert json.loads(capsys.readouterr().out.splitlines()[-1])["flops_per_step"] == figures["flops_per_step"]
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["rotors", "nosuch"], "unknown scenario name"),
+    (["rotors", "hover", "--even", "x"], "--even 'x' must be an integer or 'none'"),
+])  # fmt: skip
+def test_rotors_command_refuses_bad_arguments_before_flying(args, message, capsys):
+    """An unknown scenario or a malformed truncation fails at once with exit 2 and the value named (no trim runs:
+    the call returns within the test's second or so)."""
+    assert main(args) == 2
+    assert message in capsys.readouterr().err
