@@ -153,6 +153,10 @@ def wake_tables(model: FiniteStateModel, points: np.ndarray) -> dict[str, np.nda
     return {
         "T_WAKE_ROWS": np.ascontiguousarray(out).ravel(),
         "T_WAKE_R": np.ascontiguousarray(reach[..., :2]).ravel(),
+        # 1 where a node has a downstream part (rows 6–11 or the downstream paths nonzero): elsewhere the run time
+        # skips those rows' delayed states and adjoints, whose products would add exact zeros
+        "T_WAKE_DS": (np.any(out[:, :, :, 6:] != 0.0, axis=(3, 4)) | np.any(reach[..., :2] != 0.0, axis=3))
+        .astype(np.int8).ravel(),
         "T_WAKE_D": (dmap._stacked @ a_nh).ravel(),
         "T_WD_X": d_hub[:, 0], "T_WD_Y": d_hub[:, 1], "T_WD_ETA": dmap.eta, "T_WAKE_Z": points[:, 2],
     }  # fmt: skip

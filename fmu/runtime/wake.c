@@ -86,13 +86,14 @@ static void wake_delayed(const ModelData *m, const double *now, const double *hi
 #endif
 
 #if N_WAKE > 0
-/* bilinear interpolation of a node table of `len` numbers per node */
-static void wake_bilinear(const double *table, int p, int i, int j, int j1, double fc, double fb, int len, double *out)
+/* bilinear interpolation of the first `len` of the `stride` numbers per node of a node table */
+static void wake_bilinear(const double *table, int p, int i, int j, int j1, double fc, double fb, int stride, int len,
+                          double *out)
 {
-    const double *c00 = table + ((size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA + j) * len;
-    const double *c01 = table + ((size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA + j1) * len;
-    const double *c10 = table + ((size_t)(p * WAKE_N_CHI + i + 1) * WAKE_N_BETA + j) * len;
-    const double *c11 = table + ((size_t)(p * WAKE_N_CHI + i + 1) * WAKE_N_BETA + j1) * len;
+    const double *c00 = table + ((size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA + j) * stride;
+    const double *c01 = table + ((size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA + j1) * stride;
+    const double *c10 = table + ((size_t)(p * WAKE_N_CHI + i + 1) * WAKE_N_BETA + j) * stride;
+    const double *c11 = table + ((size_t)(p * WAKE_N_CHI + i + 1) * WAKE_N_BETA + j1) * stride;
     double w00 = (1.0 - fc) * (1.0 - fb), w01 = (1.0 - fc) * fb, w10 = fc * (1.0 - fb), w11 = fc * fb;
     int k;
     for (k = 0; k < len; k++) out[k] = w00 * c00[k] + w01 * c01[k] + w10 * c10[k] + w11 * c11[k];
@@ -133,14 +134,19 @@ void wake_outputs(ModelData *m, const double *hub_nh, double scale)
     to_s = 1.0 / (m->v_t * m->rotor_speed);  /* path [R] -> delay [s] */
     for (p = 0; p < N_WAKE; p++) {
         double v[3] = {0.0, 0.0, 0.0}, yd[4], wd, reach[2], path[8], s_path = T_WAKE_Z[p] / cos(chi);
-        int held = 0;
-        wake_bilinear(T_WAKE_ROWS, p, i, j, j1, fc, fb, WAKE_ROWS * N_ALL, rows);
-        wake_bilinear(T_WAKE_R, p, i, j, j1, fc, fb, 2, reach);
+        int held = 0, groups;
+        size_t n00 = (size_t)(p * WAKE_N_CHI + i) * WAKE_N_BETA, n10 = n00 + WAKE_N_BETA;
+        /* the downstream groups (rows 6-11) only where a corner has them: elsewhere their rows are zero, and so
+         * are the downstream paths (wake_tables.T_WAKE_DS), so skipping them changes no output and no count */
+        groups = (T_WAKE_DS[n00 + j] | T_WAKE_DS[n00 + j1] | T_WAKE_DS[n10 + j] | T_WAKE_DS[n10 + j1]) ? 8 : 2;
+        wake_bilinear(T_WAKE_ROWS, p, i, j, j1, fc, fb, WAKE_ROWS * N_ALL, (groups == 8 ? WAKE_ROWS : 6) * N_ALL,
+                      rows);
+        wake_bilinear(T_WAKE_R, p, i, j, j1, fc, fb, 2, 2, reach);
         path[0] = path[1] = s_path;
         path[2] = path[3] = s_path + reach[0];
         path[4] = path[5] = s_path - reach[1] > 0.0 ? s_path - reach[1] : 0.0;  /* an adjoint advance stops at now */
         path[6] = path[7] = 0.0;
-        for (g = 0; g < 8; g++) {
+        for (g = 0; g < groups; g++) {
             double back = path[g] * to_s;
             if (back > WAKE_HISTORY_S) { back = WAKE_HISTORY_S; held = 1; }  /* delay held at the history */
             if (adjoint_src[g]) {
