@@ -19,7 +19,15 @@ from inflow_core.outputs import FieldMap
 from inflow_core.stepper import FixedStepCore
 
 from .generate import FmuSpec, output_points, probe_slots, tables
-from .wake_tables import WAKE_AZIMUTHS, WAKE_DTAN, WAKE_ROWS, WAKE_SKEW_DEG, WAKE_SKEW_MAX_DEG, wake_levels
+from .wake_tables import (
+    WAKE_AZIMUTHS,
+    WAKE_DTAN,
+    WAKE_GROUPS,
+    WAKE_ROWS,
+    WAKE_SKEW_DEG,
+    WAKE_SKEW_MAX_DEG,
+    wake_levels,
+)
 
 INPUTS = ("rotor_speed", "air_density", "freestream_x", "freestream_y", "freestream_z", "thrust", "roll_moment",
           "pitch_moment")  # fmt: skip
@@ -203,22 +211,19 @@ class ReferenceFmu:
         w_d = self.dmap.md_weight_at(x_d * cb + ym * sb, -x_d * sb + ym * cb, flow.skew_rad)
         out = np.zeros((len(self.wake_slots), 3))
         to_s = 1.0 / (flow.V_T * self.inputs["rotor_speed"])  # path [R] → delay [s]
+
+        def bilinear(t):
+            return ((1 - fc) * (1 - fb) * t[i, j] + (1 - fc) * fb * t[i, j1] + fc * (1 - fb) * t[i + 1, j]
+                    + fc * fb * t[i + 1, j1])  # fmt: skip
+
         for p in range(len(self.wake_slots)):
-
-            def bilinear(t):
-                return ((1 - fc) * (1 - fb) * t[i, j] + (1 - fc) * fb * t[i, j1] + fc * (1 - fb) * t[i + 1, j]
-                        + fc * fb * t[i + 1, j1])  # fmt: skip
-
             rows, (r_b, r_c) = bilinear(self.t_rows[p]), bilinear(self.t_r[p])
             s_path = z[p] / math.cos(chi)
             acc = np.zeros(WAKE_ROWS)
             held = False
-            # (row range, source, path) per wake_tables.WAKE_DS_ROWS; the current state and loads at path 0
-            for lo, hi, source, path in ((0, 3, "D", s_path), (3, 6, "A", s_path), (6, 7, "D", s_path + r_b),
-                                         (7, 8, "A", s_path + r_b), (8, 9, "A", max(s_path - r_c, 0.0)),
-                                         (9, 10, "D", max(s_path - r_c, 0.0)), (10, 11, "A", 0.0),
-                                         (11, 12, "D", 0.0)):  # fmt: skip
-                back = path * to_s
+            paths = {"s": s_path, "s+r_b": s_path + r_b, "s-r_c": max(s_path - r_c, 0.0), "0": 0.0}
+            for lo, hi, source, label in WAKE_GROUPS:
+                back = paths[label] * to_s
                 if back > self.spec.wake_history_s:
                     back, held = self.spec.wake_history_s, True
                 if source == "D":

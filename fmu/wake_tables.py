@@ -58,10 +58,13 @@ def stream_foot(points: np.ndarray, chi: float, beta_h: float) -> tuple[np.ndarr
 
 
 #: rows per table node and probe: (u, v, w) at b and at c, then the six normal-velocity rows of the downstream
-#: solution, each with its source (``D`` the delayed M_NH α, ``A`` the adjoint of the delayed loads) and its delay
+#: solution
 WAKE_ROWS = 12
-#: (source, path) of rows 6–11: s = z/cos χ, r_b and r_c the downstream paths σ/sin χ of b and c (T_WAKE_R)
-WAKE_DS_ROWS = (("D", "s + r_b"), ("A", "s + r_b"), ("A", "s - r_c"), ("D", "s - r_c"), ("A", "0"), ("D", "0"))
+#: the rows' groups (first row, end row, source, path): source ``D`` the delayed M_NH α, ``A`` the adjoint of the
+#: delayed loads; path s = z/cos χ, r_b and r_c the downstream paths σ/sin χ of b and c (T_WAKE_R), "s-r_c" held
+#: at 0 where it would pass the present, "0" the present.  The C runtime's wake_outputs has the same groups.
+WAKE_GROUPS = ((0, 3, "D", "s"), (3, 6, "A", "s"), (6, 7, "D", "s+r_b"), (7, 8, "A", "s+r_b"), (8, 9, "A", "s-r_c"),
+               (9, 10, "D", "s-r_c"), (10, 11, "A", "0"), (11, 12, "D", "0"))  # fmt: skip
 
 
 def _wind(points: np.ndarray, beta_h: float) -> np.ndarray:
@@ -85,16 +88,17 @@ def wake_tables(model: FiniteStateModel, points: np.ndarray) -> dict[str, np.nda
     q (b, c or d) lies downstream of the unit sphere in the wind frame (``inflow_core.wake.rotor_wake_terms``, the
     same terms in the wind frame): λ_DS(q) = λ(b_q, t − r) + λ*(c_q, t − r) − λ*(d_q, t), r = σ/sin χ, and for the
     adjoint terms the same in reversed time (an advance, truncated to the present).  The rows at b and c carry
-    (1 − f) on w and the d_q parts (whose delays are theirs); rows 6–11 are ``WAKE_DS_ROWS``; d's base term stays
-    at run time (−v*_BL(d), its blend at the run-time azimuth) and row 10 adds back f_d λ*_BL(d).  All inner points
-    are evaluated at their hub positions on hub states, with the blend weight from their wind-frame positions."""
+    (1 − f) on w and the d_q parts (whose delays are theirs); rows 6–11 are the downstream groups of
+    ``WAKE_GROUPS``; d's base term stays at run time (−v*_BL(d), its blend at the run-time azimuth) and row 10 adds
+    back f_d λ*_BL(d).  All inner points are evaluated at their hub positions on hub states, with the blend weight
+    from their wind-frame positions."""
     n_w = points.shape[0]
     n_states = model.cos.size + model.sin.size
     chis = np.radians(WAKE_SKEW_DEG)
     betas = np.arange(WAKE_AZIMUTHS) * (2.0 * math.pi / WAKE_AZIMUTHS)
     d_hub = -points
     # every point whose normal velocity a node needs, in blocks of n_w per node: b, c, d, then the downstream
-    # points (b_q, c_q, d_q) of q = b, c, d; one FieldMap for all (the in-plane integrals vectorise over points)
+    # points (b_q, c_q, d_q) of q = b, c, d; two FieldMaps for all (one with the in-plane integrals, at b and c)
     blocks, wind_blocks, weights, reach = [], [], [], np.zeros((n_w, chis.size, betas.size, 3))
     for i, chi in enumerate(chis):
         for j, beta in enumerate(betas):

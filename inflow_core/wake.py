@@ -339,11 +339,10 @@ class RotorWake:
         now = self.count - 1
         lo = np.floor(delay_steps).astype(int)
         frac = (delay_steps - lo)[..., None]
-        out = np.zeros((self.points.shape[0], 3))
+        hist = np.empty((self.sources.size, self.points.shape[0], self.states.shape[1]))  # (terms, N, n_states)
         for t, source in enumerate(self.sources):
             buf = self.states if source == _DIRECT else self.loads
-            hist = (1.0 - frac[t]) * buf[(now - lo[t]) % self.size] + frac[t] * buf[(now - lo[t] - 1) % self.size]
-            if source == _ADJOINT:
-                hist = self._adjoint(hist, flow)
-            out += np.einsum("ics,is->ic", rows[t], hist)
-        return out
+            hist[t] = (1.0 - frac[t]) * buf[(now - lo[t]) % self.size] + frac[t] * buf[(now - lo[t] - 1) % self.size]
+        adj = self.sources == _ADJOINT
+        hist[adj] = self._adjoint(hist[adj], flow)  # every adjoint term's delayed loads in one product
+        return np.einsum("tics,tis->ic", rows, hist)

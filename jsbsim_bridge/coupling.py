@@ -93,6 +93,8 @@ class FmuRotor:
         disk = next(v for v in self.md.modelVariables if v.name == "disk_inflow")
         self.n_disk = int(disk.dimensions[0].start) if disk.dimensions else 1
         self.read_disk = False  # the blade-element coupling reads the disk grid every frame
+        self.initializing = False  # in initialisation mode (enter_initialization until exit_initialization)
+        self.rotation_sense = 1.0  # the parameter's value at the last enter_initialization
         self._in = [self.vr[n] for n in FMU_INPUTS]
         self._out = [self.vr[n] for n in FMU_OUTPUTS] + [v for p in PROBES for v in self.probe_vrs[p]]
         ident = self.md.coSimulation.modelIdentifier
@@ -114,9 +116,9 @@ class FmuRotor:
 
     def restart(self, inputs: dict[str, float]) -> dict:
         """From any mode: reset, then start at t = 0 from the steady state of these inputs (step mode after)."""
-        if not getattr(self, "initializing", False):
+        if not self.initializing:
             self._call("fmi3Reset", self.fmu.reset)
-            self.enter_initialization(getattr(self, "rotation_sense", 1.0))
+            self.enter_initialization(self.rotation_sense)
         return self.exit_initialization(inputs)
 
     def preview(self, inputs: dict[str, float]) -> dict:

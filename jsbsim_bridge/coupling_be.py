@@ -31,6 +31,7 @@ from inflow_core.model import FiniteStateModel
 from .aircraft import ROTOR_FORCE_PROPERTIES, ROTOR_MOMENT_PROPERTIES, RotorGeometry
 from .coupling import BridgeError, Coupling, FmuRotor
 from .rotor_be import BladeRotor, BladeRotorSpec, HubLoads
+from .trim import hann_weights
 from .units import (
     FT_M,
     LBF_N,
@@ -66,8 +67,7 @@ AFCS_PITCH_RATE_SCALE = 0.5
 def hann_mean(samples) -> np.ndarray:
     """The Hann-weighted mean of a history of vectors (its ends weighted least: the leakage of a periodic part falls
     as the cube of the window's length, where a plain mean's falls as its first power)."""
-    w = np.hanning(len(samples) + 2)[1:-1]
-    return np.einsum("k,ki->i", w / w.sum(), np.asarray(samples))
+    return np.einsum("k,ki->i", hann_weights(len(samples)), np.asarray(samples))
 
 
 class TauProjection:
@@ -157,11 +157,11 @@ class BladeElementCoupling(Coupling):
         omega0 = geom.nominal_rpm * RPM_RAD_S
         self.passage_frames = max(1, round(2.0 * math.pi / (geom.blades * omega0 * frame_dt)))
         self.rev_frames = max(1, math.ceil(2.0 * math.pi / (omega0 * frame_dt)))
-        #: the trim's and the start's τ: a Hann-weighted mean over two revolutions of frames.  A passage mean over
-        #: whole frames (11 frames of an 11.1-frame passage) leaves about 1 % of the blades' rotating N_b/rev
-        #: pattern, whose m = N_b harmonics the FMU's steady state (the trim's preview) answers with V_m⁻¹ ≈ 20 times
-        #: the gain the dynamic model has at N_b Ω: with the passage mean the trim's disk inflow had a spread of
-        #: 5–6 m/s over the grid against 2 m/s in flight, and a hover released from it rolled and sank at once.
+        #: the τ of the FMU's steady states (its restarts and ``identify_mixing``): a Hann-weighted mean over two
+        #: revolutions of frames.  A passage mean over whole frames (11 frames of an 11.1-frame passage) leaves
+        #: about 1 % of the blades' rotating N_b/rev pattern, whose m = N_b harmonics a steady state answers with
+        #: V_m⁻¹ ≈ 20 times the gain the dynamic model has at N_b Ω (measured: a disk inflow spread of 5–6 m/s over
+        #: the grid against 2 m/s in flight, when the trim took a steady preview of the passage mean each frame).
         self.settle_window = 2 * self.rev_frames
         self._tau_long: list[np.ndarray] = []
         #: the trim reads the body accelerations averaged over four revolutions of frames, Hann-weighted (the hub
@@ -171,7 +171,7 @@ class BladeElementCoupling(Coupling):
         #: the revolution mean behind it; 2 s leaves the residual's history below its tolerance (trim.py)
         self.settle_frames = max(int(round(2.0 / frame_dt)), 2 * self.rev_frames)
         self.loads: HubLoads | None = None
-        self._fmu_t: float | None = None  # the FMU's time in the current trim evaluation [s] (None: restart it)
+        self._fmu_steps: int | None = None  # frames the FMU has stepped since its restart (None: restart it)
         self._fmu_t0 = 0.0  # the FMU's time at the flight's t = 0 [s]
 
     def controls(self) -> tuple[float, float, float]:
@@ -264,8 +264,8 @@ class BladeElementCoupling(Coupling):
         self.loads = loads
 
     def settled_tau(self) -> np.ndarray:
-        """τ Hann-weighted over the last two revolutions of frames (``settle_window``): the FMU's steady input in
-        the trim and at the start, free of the blades' rotating pattern."""
+        """τ Hann-weighted over the last two revolutions of frames (``settle_window``): the input of the FMU's
+        steady states (its restarts), free of the blades' rotating pattern."""
         return hann_mean(self._tau_long) if self._tau_long else self.tau
 
     def passage_tau(self) -> np.ndarray:
@@ -288,7 +288,12 @@ class BladeElementCoupling(Coupling):
         is a function of the controls alone and the Newton differences see no phase noise, and the FMU restarted
         at its first frame."""
         self.rotor.psi = 0.0
-        self._fmu_t = None
+        self._fmu_steps = None
+
+    def _restart_fmu(self) -> None:
+        """The FMU back to t = 0, at the steady state of the blades' loads so far (``settled_tau``)."""
+        self.last = self.fmu.restart(self.fmu_inputs(self.settled_tau()))
+        self._fmu_steps = 0
 
     def trim_frame(self) -> None:
         """A settling frame of the trim: the blades advance (their flapping settles) and the FMU steps as in
@@ -300,21 +305,18 @@ class BladeElementCoupling(Coupling):
         with the body frozen: released from a trim on previews, the thrust rose by 20 % within half a revolution
         and the aircraft rolled and sank or climbed at once."""
         self._rotor_step(self.frame_dt)
-        if self._fmu_t is None:
-            self.last = self.fmu.restart(self.fmu_inputs(self.settled_tau()))
-            self._fmu_t, self._fmu_steps = 0.0, 0
+        if self._fmu_steps is None:
+            self._restart_fmu()
         else:
-            self.last = self.fmu.step(self._fmu_t, self.frame_dt, self.fmu_inputs())
+            self.last = self.fmu.step(self._fmu_steps * self.frame_dt, self.frame_dt, self.fmu_inputs())
             self._fmu_steps += 1
-            self._fmu_t = self._fmu_steps * self.frame_dt
         self._after_fmu()
 
     def start(self) -> None:
         """The flight goes on from the last trim evaluation's state: blades, τ history and the FMU's states."""
-        if self._fmu_t is None:  # no trim evaluation ran: start from the steady state
-            self.last = self.fmu.restart(self.fmu_inputs(self.settled_tau()))
-            self._fmu_t = 0.0
-        self._fmu_t0 = self._fmu_t
+        if self._fmu_steps is None:  # no trim evaluation ran: start from the steady state
+            self._restart_fmu()
+        self._fmu_t0 = self._fmu_steps * self.frame_dt
         self._after_fmu()
 
     def frame(self, t: float, dt: float) -> dict:

@@ -46,6 +46,12 @@ class TrimResult:
                 "iterations": self.iterations}  # fmt: skip
 
 
+def hann_weights(n: int) -> np.ndarray:
+    """n Hann weights summing to 1, none zero (the window's zero ends dropped); n = 1 gives [1]."""
+    w = np.hanning(n + 2)[1:-1]
+    return w / w.sum()
+
+
 def set_ic(fdm, altitude_ft: float, speed_kt: float, heading_deg: float, climb_fpm: float, theta: float,
             phi: float) -> None:  # fmt: skip
     psi = np.radians(heading_deg)
@@ -73,8 +79,7 @@ def residual(fdm, coupling, x, ic: dict) -> np.ndarray:
     # 8 % of the 2/rev amplitude, by the sum; the Hann window's leakage falls as the cube of its length)
     average = coupling.residual_frames
     settle = coupling.settle_frames or SETTLE_FRAMES
-    weights = np.hanning(average + 2)[1:-1] if average > 1 else np.ones(1)
-    weights = weights / weights.sum()
+    weights = hann_weights(average)
     r = np.zeros(len(RESIDUALS))
     try:
         for k in range(settle):

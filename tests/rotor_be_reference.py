@@ -3,12 +3,10 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from jsbsim_bridge.blade_element import airfoil
-from jsbsim_bridge.rotor_be import BladeRotor, HubLoads
+from jsbsim_bridge.rotor_be import BladeRotor
 
 
 def _cross(a, b) -> np.ndarray:
@@ -18,9 +16,16 @@ def _cross(a, b) -> np.ndarray:
                      a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)  # fmt: skip
 
 
-
 class ReferenceBladeRotor(BladeRotor):
-    """``BladeRotor`` with the vector-form evaluation and its own frame loop."""
+    """``BladeRotor`` with the vector-form evaluation; the frame loop (``step``) is the production one, which hands
+    each evaluation what ``_azimuths`` returned for its azimuth."""
+
+    def _azimuths(self, psi0, step_rad, count, controls, inflow):
+        return [(psi0 + k * step_rad, controls, inflow) for k in range(count)]
+
+    def _evaluate(self, az, beta, beta_dot, omega, rho_air, v_air, rates, rates_dot, rate_ops):
+        psi0, controls, inflow = az
+        return self._evaluate_vector(psi0, beta, beta_dot, omega, rho_air, v_air, rate_ops, controls, inflow)
 
     def _frames(self, psi_b: np.ndarray, beta: np.ndarray):
         s = self.spec.rotation_sense
@@ -34,7 +39,7 @@ class ReferenceBladeRotor(BladeRotor):
         t = -sb * e_r - cb * e_z
         return e_r, e_psi, b, t
 
-    def _evaluate(self, psi0, beta, beta_dot, omega, rho_air, v_air, rate_ops, controls, inflow):
+    def _evaluate_vector(self, psi0, beta, beta_dot, omega, rho_air, v_air, rate_ops, controls, inflow):
         """β̈ per blade and the loads at this instant.  rate_ops = (Wᵀ, Aᵀ): ω × v = v Wᵀ and ω̇ × v + ω × (ω × v)
         = v Aᵀ for row vectors v (``_rate_operators``)."""
         sp = self.spec
@@ -86,49 +91,3 @@ class ReferenceBladeRotor(BladeRotor):
         # Σ x × F = e e_r × Σ F + b × Σ ρ F
         torque = float(np.sum(_cross(e * e_r, f_air)[:, 2] + m_hinge[:, 2]) * sp.rotation_sense)
         return beta_ddot, f_hinge.sum(axis=0), moment, torque, fn, psi_b
-
-    @staticmethod
-    def _rate_operators(rates, rates_dot) -> tuple[np.ndarray, np.ndarray]:
-        """(Wᵀ, Aᵀ) with W = [ω]× and A = [ω̇]× + W²: ω × v = W v, ω̇ × v + ω × (ω × v) = A v."""
-
-        def skew(w):
-            return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-        w = skew(rates)
-        return w.T, (skew(rates_dot) + w @ w).T
-
-    # ---- one frame --------------------------------------------------------------------------------------------------
-    def step(self, dt: float, omega: float, rho_air: float, v_air_hub, rates_hub, rates_dot_hub, controls,
-             inflow) -> HubLoads:  # fmt: skip
-        """Advance the blades over dt [s] at rotor speed omega [rad/s] with the free stream v_air_hub (the air
-        relative to the hub) [m/s], body rates and their derivative in hub axes [rad/s, rad/s²], controls
-        (θ_0, θ_1c, θ_1s) [rad] and inflow(r_bar, psi) -> w [m/s] down the shaft.  Heun's method in sub-steps of
-        at most ``substep_rad`` of azimuth; the loads are averaged over the sub-steps' two evaluations."""
-        if not (math.isfinite(dt) and dt > 0 and math.isfinite(omega) and omega > 0 and rho_air > 0):
-            raise ValueError(f"dt = {dt!r} s, omega = {omega!r} rad/s, rho = {rho_air!r} kg/m3 must be > 0")
-        v = np.asarray(v_air_hub, dtype=float)
-        w, wd = np.asarray(rates_hub, dtype=float), np.asarray(rates_dot_hub, dtype=float)
-        n = max(1, math.ceil(omega * dt / self.substep_rad - 1e-9))
-        h = dt / n
-        force, moment, torque = np.zeros(3), np.zeros(3), 0.0
-        fns, psis = [], []
-        args = (omega, rho_air, v, self._rate_operators(w, wd), controls, inflow)
-        for _ in range(n):
-            a1, f1, m1, q1, fn1, p1 = self._evaluate(self.psi, self.beta, self.beta_dot, *args)
-            beta_p = self.beta + h * self.beta_dot
-            bdot_p = self.beta_dot + h * a1
-            a2, f2, m2, q2, fn2, p2 = self._evaluate(self.psi + omega * h, beta_p, bdot_p, *args)
-            self.beta = self.beta + 0.5 * h * (self.beta_dot + bdot_p)
-            self.beta_dot = self.beta_dot + 0.5 * h * (a1 + a2)
-            self.psi = (self.psi + omega * h) % (2.0 * math.pi)
-            self._history.append((self.psi + self._offsets, self.beta.copy()))
-            force += 0.5 * (f1 + f2) / n
-            moment += 0.5 * (m1 + m2) / n
-            torque += 0.5 * (q1 + q2) / n
-            fns += [fn1, fn2]
-            psis += [p1, p2]
-        del self._history[: max(0, len(self._history) - math.ceil(2.0 * math.pi / (omega * h)))]
-        if not (np.all(np.isfinite(self.beta)) and np.all(np.isfinite(force)) and np.all(np.isfinite(moment))):
-            raise ValueError("the blade-element rotor produced non-finite flapping or loads")
-        return HubLoads(force, moment, torque, float(-force[2]), np.array(fns), np.array(psis))
-

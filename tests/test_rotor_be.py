@@ -148,9 +148,9 @@ def test_bad_input_is_refused():
 @pytest.mark.parametrize("sense", [1.0, -1.0])
 def test_step_equals_the_vector_form_oracle(sense):
     """The production evaluation has the blade frame's products worked out by hand; the oracle forms every cross
-    product (tests/rotor_be_reference.py, the first implementation).  40 frames with random free stream, body rates
-    and angular accelerations, a flap spring, both rotation senses: loads, normal forces and flapping agree to
-    1e-12 relative (measured 6e-14: the same terms, grouped differently)."""
+    product (tests/rotor_be_reference.py, the first implementation; the frame loop is shared).  40 frames with random
+    free stream, body rates and angular accelerations, a flap spring, both rotation senses: loads, normal forces and
+    flapping agree to 1e-12 relative (measured 6e-14: the same terms, grouped differently)."""
     import dataclasses
 
     from rotor_be_reference import ReferenceBladeRotor

@@ -100,7 +100,7 @@ static void wake_bilinear(const double *table, int p, int i, int j, int j1, doub
 }
 
 /* v(a) = v_F(b+, t - T) + v*_F(c+, t - T) - v*_F(d, t) at every wake probe, hub frame [m/s]; each term with the
- * high-skew downstream solution (rows 6-11 of T_WAKE_ROWS, wake_tables.WAKE_DS_ROWS) */
+ * high-skew downstream solution (rows 6-11 of T_WAKE_ROWS; the groups of wake_tables.WAKE_GROUPS) */
 void wake_outputs(ModelData *m, const double *hub_nh, double scale)
 {
     static const int row_lo[8] = {0, 3, 6, 7, 8, 9, 10, 11}, row_hi[8] = {3, 6, 7, 8, 9, 10, 11, 12};
