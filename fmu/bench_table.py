@@ -63,7 +63,7 @@ def markdown(f: dict) -> str:
         _row("memory per FMU instance", f["fmu_instance_bytes"] / 1024, None, "KiB", "the serialised state"),
         _row("... with a wake probe", f["fmu_instance_bytes_with_wake_history"] / 1024, None, "KiB",
              "the same plus the 1.5 s history of states and loads"),
-        _row("floating-point operations per step", f["flops_per_step"] / 1e3, None, "kflop", peak),
+        _row("floating-point operations per step (between refreshes)", f["flops_per_step"] / 1e3, None, "kflop", peak),
         *_peers(f),
         *_scaling(f["scaling"]),
     ]  # fmt: skip

@@ -18,7 +18,7 @@ import numpy as np
 from inflow_core.errors import InflowConfigError
 from inflow_core.model import MEAN_INFLOW_GAIN, MIN_MASS_FLOW, FiniteStateModel
 from inflow_core.outputs import BLEND_EPS, BLEND_GAIN, BLEND_OUTBOARD, FieldMap
-from inflow_core.stepper import CONSISTENCY_MAX_DX, CONSISTENCY_REFRESH, GAMMA_SDIRK
+from inflow_core.stepper import CONSISTENCY_MAX_DX, CONSISTENCY_REFRESH, GAMMA_SDIRK, STAGE_MAX_CHANGE, STAGE_REFRESH
 
 from .wake_tables import (
     WAKE_AZIMUTHS,
@@ -225,7 +225,7 @@ def render_config_h(spec: FmuSpec) -> str:
         "MAX_POW": max(c.max_power, s.max_power), "I01": c.index_01,
         "I12C": c.states.index((1, 2)) if (1, 2) in c.states else -1,
         "I12S": s.states.index((1, 2)) if (1, 2) in s.states else -1,
-        "CONSISTENCY_REFRESH": CONSISTENCY_REFRESH,
+        "CONSISTENCY_REFRESH": CONSISTENCY_REFRESH, "STAGE_REFRESH": STAGE_REFRESH,
         "MAX_STEPS_PER_CALL": MAX_STEPS_PER_CALL,
     }  # fmt: skip
     consts = {
@@ -233,7 +233,7 @@ def render_config_h(spec: FmuSpec) -> str:
         "BLEND_GAIN": BLEND_GAIN, "BLEND_EPS": BLEND_EPS, "BLEND_OUTBOARD": BLEND_OUTBOARD,
         "TAU_CT": math.sqrt(3.0) / 4.0, "TAU_MOMENT": 0.5 * math.sqrt(7.5), "BUILD_RADIUS": spec.radius_m,
         "FIXED_STEP": spec.step_s, "DEFAULT_ROTOR_SPEED": spec.default_rotor_speed,
-        "CONSISTENCY_MAX_DX": CONSISTENCY_MAX_DX,
+        "CONSISTENCY_MAX_DX": CONSISTENCY_MAX_DX, "STAGE_MAX_CHANGE": STAGE_MAX_CHANGE,
         "WAKE_DTAN": WAKE_DTAN, "WAKE_CHI_MAX": math.radians(WAKE_SKEW_MAX_DEG),
         "WAKE_SAMPLE_S": spec.wake_sample_s, "WAKE_HISTORY_S": spec.wake_history_s,
     }  # fmt: skip

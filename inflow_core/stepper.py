@@ -7,13 +7,22 @@ first Magnus idea).  The frozen linear system is advanced by the two-stage, stif
 (γ = 1 − 1/√2): second order and L-stable (R(∞) = 0), so the fast high-harmonic modes are damped at any step,
 from Ω·dt = 0.01 to 1.5 and beyond.  Explicit Euler would need Ω·dt·50 V_m < 2 (THEORY 2.7).
 
-Each stage solves, in the W = L⁻¹ M_NH α variables of ``model``, (L + γ h D V) W_i = r_i, so L is never inverted
-and the stage matrix is formed elementwise from Γ; one LU per set and step, two triangular solves.  The step
-advances M_NH α (carried in ``CoreState.nh``; α = M_NH⁻¹ of it is derived, never fed back: cond(M_NH) ≈ 4e6 for
-(12, 8)).  The new mean inflow is the odd projection λ_m = (2/√3)[L_oo⁻¹(M_NH α)_odd]_(0,1) at the new state's own
-skew (``model.mean_inflow``, THEORY 2.6), and with it the nonlinear mass flow of the next step.
+Each stage solves, in the W = L⁻¹ M_NH α variables of ``model``, A W_i = r_i with the stage matrix
+A = L + γ h D V, so L is never inverted and A is formed elementwise from Γ.  Factorising A every step is what
+dominated the step (two LAPACK LUs, 52 of 142 µs for (12, 8)), and A moves little from step to step.  So A is
+factorised only every STAGE_REFRESH steps, or sooner when a coefficient (X, V_T, V_m, h) has moved by more than
+STAGE_MAX_CHANGE since; in between, each stage is solved with that factorisation A₀ and one step of iterative
+refinement against the current A: W = A₀⁻¹r, W += A₀⁻¹(A₀ − A)W, with A₀ − A = (X₀ − X) L'(X₀) + D(γh₀V₀ − γhV)
+(L'(X₀) kept from the factorisation, so L(X) is not formed at all on such a step).  With ε = ‖A₀⁻¹(A − A₀)‖ (≲ the
+relative coefficient change, ≤ STAGE_MAX_CHANGE) the stage error is O(ε²) = O((STAGE_REFRESH·h)²) relative, as is
+the O(ΔX²) left out of the residual, so second order is kept; where the coefficients are identical (linear mode, a
+restart) the solve is exact and not refined.
+The step advances M_NH α (carried in ``CoreState.nh``; α = M_NH⁻¹ of it is derived, never fed back: cond(M_NH) ≈
+4e6 for (12, 8)).  The new mean inflow is the odd projection λ_m = (2/√3)[L_oo⁻¹(M_NH α)_odd]_(0,1) at the new
+state's own skew (``model.mean_inflow``, THEORY 2.6), and with it the nonlinear mass flow of the next step.
 
-A fixed point of the step is exactly a steady state of the continuous equations (V W = τ with V, L at that state).
+A fixed point of the step with an exact stage solve is exactly a steady state of the continuous equations (V W = τ
+with V, L at that state); once the coefficients have settled, the next refresh makes the stage solve exact again.
 """
 
 from __future__ import annotations
@@ -48,6 +57,16 @@ CONSISTENCY_REFRESH = 8
 #: linear extrapolation is then no longer small.  Measured: a step from climb at μ = 0.28 to descent at μ = 0.02
 #: jumped X by O(1), and the stale row made λ_m = 2.2 with (12, 8) (the soak, rotor_inflow_fmu.soak)
 CONSISTENCY_MAX_DX = 0.02
+#: The stage matrix A = L + γhDV is factorised every this many steps (module docstring): the refinement's error is
+#: O(ε²) with ε the coefficients' relative change since, O(STAGE_REFRESH·h), and a periodic refresh makes a settled
+#: state's solve exact again (the steady state then equals the continuous one to rounding)
+STAGE_REFRESH = 8
+#: ... and sooner when X, V_T, V_m or h has moved by more than this (relative for V and h, absolute for X) since:
+#: then ε² ≤ 2.5e-5 in the worst case.  Measured against an LU every step, (6, 4) at Ω·dt = 0.28, a thrust step
+#: in hover and loading steps at μ = 0.1, 0.2 and 0.3, over 20 rad: the states differ by at most 2.1e-5 of their
+#: peak, 1/100 to 1/8000 of the scheme's own error against solve_ivp (Radau, rtol 1e-10), which is unchanged to
+#: three digits (2.4e-2, 7.3e-3, 1.9e-3, 1.7e-2 of the peak).
+STAGE_MAX_CHANGE = 0.005
 
 
 @dataclass
@@ -72,6 +91,9 @@ class CoreState:
     #: step).  Valid only while alpha_c and alpha_s are the very arrays it holds: assigning new state arrays
     #: (never modify them in place) makes ``nh_states`` recompute the products.
     nh: tuple | None = None
+    #: per set, (coefficients (X, V_T, V_m, h), A₀⁻¹) of the last factorisation of the stage matrix: part of the
+    #: state so that a restored state continues bit for bit (the arrays are never modified in place: shared by copies)
+    stage: tuple = (None, None)
 
     def nh_states(self, model: FiniteStateModel) -> tuple[np.ndarray, np.ndarray]:
         """M_NH α per set (THEORY 12): carried when the state came from a step, else computed."""
@@ -88,8 +110,26 @@ class CoreState:
             nh = (a_c, a_s, self.nh[2].copy(), self.nh[3].copy())
         return CoreState(
             a_c, a_s, self.lambda_m, self.lambda_m_prev, self.steps, self.clamp_count, self.flow, row, drow,
-            self.consistency_x, self.h_prev, nh,
+            self.consistency_x, self.h_prev, nh, self.stage,
         )  # fmt: skip
+
+
+def _moved(key0: tuple, key: tuple) -> bool:
+    """The coefficients (X, V_T, V_m, h) have moved by more than STAGE_MAX_CHANGE since the factorisation."""
+    return (abs(key[0] - key0[0]) > STAGE_MAX_CHANGE
+            or any(abs(a - b) > STAGE_MAX_CHANGE * abs(b) for a, b in zip(key[1:], key0[1:], strict=True)))  # fmt: skip
+
+
+def _stage_solve(lu, r, dl0, dx, D, dghv, exact: bool) -> np.ndarray:
+    """W with A W = r, A = L(X) + D γhV, from the LU of A₀ at (X₀, V₀, h₀): W₀ = A₀⁻¹r, then one refinement step
+    W = W₀ + A₀⁻¹(A₀ − A)W₀ with A₀ − A = (X₀ − X) L'(X₀) + D(γh₀V₀ − γhV) + O(ΔX²), unless A₀ is A."""
+    w, _ = lapack.dgetrs(*lu, r)
+    if not exact:
+        res = D @ (dghv * w)
+        if dx != 0.0:
+            res += dx * (dl0 @ w)
+        w += lapack.dgetrs(*lu, res, overwrite_b=True)[0]
+    return w
 
 
 class FixedStepCore:
@@ -108,16 +148,12 @@ class FixedStepCore:
         self._dt = float(dt)
         self.mode = mode
         self._linear_flow = model.linear_flow(skew_rad) if mode == "linear" else None
-        # per set: the matrices of the last coefficients (X, V_T, V_m); reused only when they are identical, so the
-        # cache never changes a result.  Linear mode reuses them every step; in rotor mode the rounding noise of
-        # λ_m (~1e-10 for (12, 8)) changes the key, so they are refactored every step.
-        self._cache: list = [None, None]
         self.state = self.initial_state()
 
     @property
     def dt(self) -> float:
-        """The fixed step [Ωt in rotor mode, V∞t/R in linear mode]; fixed for the core's life (the matrix cache
-        and the midpoint extrapolation assume it): make a new core for another step."""
+        """The fixed step [Ωt in rotor mode, V∞t/R in linear mode]; fixed for the core's life (the midpoint
+        extrapolation assumes it): make a new core for another step."""
         return self._dt
 
     def initial_state(self, lambda_m: float = 0.0) -> CoreState:
@@ -164,44 +200,40 @@ class FixedStepCore:
         else:  # λ at the midpoint of this step, extrapolated from the last two levels
             lam_mid = st.lambda_m + 0.5 * (h / st.h_prev) * (st.lambda_m - st.lambda_m_prev)
         flow = self.flow_for(lam_mid, mu, lambda_f)
-        new_alpha, new_nh = [], []
-        L_mid = None
+        new_alpha, new_nh, stage = [], [], list(st.stage)
         nh = st.nh_states(self.model)
+        key = (flow.X, flow.V_T, flow.V_m, h)
+        gh = GAMMA_SDIRK * h
+        if stage[0] is None or (stage[0][0] != key and (st.steps % STAGE_REFRESH == 0 or _moved(stage[0][0], key))):
+            stage = [None if s.size == 0 else self._factorise(s, flow, h) for s in self.model.sets]
+        exact = stage[0][0] == key  # the factorisation is of this very A: no refinement
         for k, (sset, alpha, tau) in enumerate(zip(self.model.sets, (st.alpha_c, st.alpha_s), (tau_c, tau_s),
                                                    strict=True)):  # fmt: skip
             if sset.size == 0:
                 new_alpha.append(alpha)
                 new_nh.append(nh[k])
                 continue
-            key = (flow.X, flow.V_T, flow.V_m, h)
-            cached = self._cache[k]
-            if cached is not None and cached[0] == key:  # identical coefficients: the same matrices, bit for bit
-                L, v, lu, piv = cached[1]
-            else:
-                L = sset.influence(flow.X)
-                v = sset.v_vector(flow)
-                lu, piv, info = lapack.dgetrf(L + sset.D * ((GAMMA_SDIRK * h) * v))  # L + γh D V
-                if info != 0:
-                    raise InflowConfigError(f"stage matrix of the {sset.kind} set is singular (info={info})")
-                self._cache[k] = (key, (L, v, lu, piv))
-            gh = GAMMA_SDIRK * h
+            key0, lu, dl0, ghv0 = stage[k]
+            v = sset.v_vector(flow)
+            ghv = gh * v
+            # A₀ − A = (L(X₀) − L(X)) + D(γh₀V₀ − γhV), the first to O(ΔX²) by L'(X₀) (module docstring)
+            dx, dghv = key0[0] - flow.X, ghv0 - ghv
+            D = sset.D
             base = nh[k]  # M_NH α
-            d_tau = sset.D @ tau
+            d_tau = D @ tau
             gd_tau = gh * d_tau
-            w1, _ = lapack.dgetrs(lu, piv, base + gd_tau)
-            f1 = d_tau - sset.D @ (v * w1)  # M_NH α*(stage 1) = D(τ − V W1)
+            w1 = _stage_solve(lu, base + gd_tau, dl0, dx, D, dghv, exact)
+            f1 = d_tau - D @ (v * w1)  # M_NH α*(stage 1) = D(τ − V W1)
             rhs2 = base + ((1.0 - GAMMA_SDIRK) * h) * f1 + gd_tau
-            w2, _ = lapack.dgetrs(lu, piv, rhs2)
+            w2 = _stage_solve(lu, rhs2, dl0, dx, D, dghv, exact)
             # M_NH α_new = L W2 = rhs2 − γh D V W2 (the stage equation): D is 6 % filled, so the C runtime
             # forms this product sparse, without a dense L·W2
-            new_nh.append(rhs2 - gh * (sset.D @ (v * w2)))
+            new_nh.append(rhs2 - gh * (D @ (v * w2)))
             new_alpha.append(sset.M_NH_inv @ new_nh[-1])
-            if k == 0:
-                L_mid = L
         row, drow, row_x = st.consistency_row, st.consistency_drow, st.consistency_x
         if self.mode == "rotor":  # the cosine set always holds (0, 1)
             if row is None or st.steps % CONSISTENCY_REFRESH == 0 or abs(flow.X - row_x) > CONSISTENCY_MAX_DX:
-                row, drow = self._mean_inflow_rows(L_mid, flow.X)
+                row, drow = self._mean_inflow_rows(self.model.cos.influence(flow.X), flow.X)
                 row_x = flow.X
             g = new_nh[0][: self.model.cos.n_odd]  # (M_NH α_c)_odd
             new_lambda = self._mean_inflow(row, drow, row_x, g, flow, mu, lambda_f)
@@ -211,9 +243,18 @@ class FixedStepCore:
             raise InflowConfigError("the step produced non-finite states; check the inputs")
         self.state = CoreState(
             new_alpha[0], new_alpha[1], new_lambda, st.lambda_m, st.steps + 1, st.clamp_count + flow.clamped, flow,
-            row, drow, row_x, h, (new_alpha[0], new_alpha[1], new_nh[0], new_nh[1]),
+            row, drow, row_x, h, (new_alpha[0], new_alpha[1], new_nh[0], new_nh[1]), tuple(stage),
         )  # fmt: skip
         return self.state
+
+    @staticmethod
+    def _factorise(sset, flow: FlowCoefficients, h: float) -> tuple:
+        """(coefficients, LU of A = L + D γhV, L'(X), γhV) at these coefficients (``CoreState.stage``)."""
+        ghv = (GAMMA_SDIRK * h) * sset.v_vector(flow)
+        lu, piv, info = lapack.dgetrf(sset.influence(flow.X) + sset.D * ghv)
+        if info != 0:
+            raise InflowConfigError(f"stage matrix of the {sset.kind} set is singular (info={info})")
+        return (flow.X, flow.V_T, flow.V_m, h), (lu, piv), sset.influence_dx(flow.X), ghv
 
     def _mean_inflow_rows(self, L_mid: np.ndarray, x: float) -> tuple[np.ndarray, np.ndarray]:
         """q = e0ᵀ L_oo(X)⁻¹ and dq/dX = −q L_oo'(X) L_oo(X)⁻¹ for the (0,1) row (``model.mean_inflow``)."""

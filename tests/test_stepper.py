@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from inflow_core import stepper
 from inflow_core.errors import InflowConfigError, InflowDimensionError
 from inflow_core.model import MIN_MASS_FLOW, FiniteStateModel
 from inflow_core.stepper import GAMMA_SDIRK, FixedStepCore
@@ -266,3 +267,69 @@ def test_the_carried_products_follow_the_state_arrays():
     # and the step really started from the doubled state (not from the products of the old one)
     core.state = saved.copy()
     assert not np.allclose(core.step(tau_c, tau_s, 0.15, -0.01).alpha_c, got.alpha_c)
+
+
+def _states(st):
+    return np.concatenate([st.alpha_c, st.alpha_s])
+
+
+def test_stage_matrix_is_reused_with_one_refinement_and_matches_an_lu_every_step(monkeypatch):
+    """The stage matrix is factorised every STAGE_REFRESH steps (or on a coefficient move), and each stage is refined
+    once against the current matrix (stepper module docstring).  Against an LU every step (STAGE_REFRESH = 1), a
+    thrust and cyclic step at μ = 0.1, Ω·dt = 0.28, (6, 4), 20 rad: the states differ by 1.8e-5 of their peak
+    (measured); without the refinement by 4.2e-3, so the bound 1e-4 of the peak catches a lost refinement."""
+    m = MODEL_SMALL
+    mu, lf, h = 0.1, 0.0, 0.28
+    tc, ts = m.tau_from_rotor_coefficients(0.003, 5e-4, -3e-4)
+
+    def run():
+        core = FixedStepCore(m, h)
+        core.initialize_steady(*m.tau_from_rotor_coefficients(0.006), mu, lf)
+        return [_states(core.step(tc, ts, mu, lf)) for _ in range(72)]
+
+    factorisations = []
+    real = FixedStepCore._factorise
+    monkeypatch.setattr(FixedStepCore, "_factorise",
+                        staticmethod(lambda *a: factorisations.append(1) or real(*a)))  # fmt: skip
+    reused = np.array(run())
+    n_reused = len(factorisations)
+    monkeypatch.setattr(stepper, "STAGE_REFRESH", 1)
+    every = np.array(run())
+    assert len(factorisations) - n_reused == 2 * 72  # two sets, every step
+    assert n_reused < 0.75 * 2 * 72  # the transient refactors often (coefficient moves); a settled state every 8th
+    assert np.max(np.abs(reused - every)) < 1e-4 * np.max(np.abs(every))
+
+
+def test_a_settled_trim_factorises_at_most_every_eighth_step_and_keeps_its_steady_state(monkeypatch):
+    """In a steady trim the coefficients move by rounding only: at most one factorisation per set every
+    STAGE_REFRESH steps (none where the coefficients repeat to the bit), and the steady state stays the continuous
+    one (1e-12: (6, 4) has cond(M_NH) ≈ 1e3)."""
+    m = MODEL_SMALL
+    tau = m.tau_from_rotor_coefficients(0.007, 2e-4, -1e-4)
+    core = FixedStepCore(m, 0.25)
+    a_c, _, lam, _ = m.steady_rotor(*tau, 0.2, 0.02)
+    core.initialize_steady(*tau, 0.2, 0.02)
+    steps = []
+    real = FixedStepCore._factorise
+    monkeypatch.setattr(FixedStepCore, "_factorise",
+                        staticmethod(lambda *a: steps.append(core.state.steps) or real(*a)))  # fmt: skip
+    for _ in range(40):
+        st = core.step(*tau, 0.2, 0.02)
+    assert steps[:2] == [0, 0] and all(k % stepper.STAGE_REFRESH == 0 for k in steps)
+    assert st.lambda_m == pytest.approx(lam, rel=1e-12)
+    assert np.max(np.abs(st.alpha_c - a_c)) < 1e-12 * np.max(np.abs(a_c))
+
+
+def test_a_state_restored_on_another_core_continues_bit_for_bit():
+    """The stage factorisation travels with the state (CoreState.stage): a fresh core given a saved state steps as the
+    core that made it (an LU of its own would round differently)."""
+    m = MODEL_SMALL
+    tc, ts = m.tau_from_rotor_coefficients(0.006, 1e-4, -2e-4)
+    a = FixedStepCore(m, 0.2)
+    a.initialize_steady(tc, ts, 0.15, -0.01)
+    _run(a, tc * 1.2, ts, 5, 0.15, -0.01)
+    b = FixedStepCore(m, 0.2)
+    b.state = a.state.copy()
+    for _ in range(3):
+        sa, sb = a.step(tc, ts, 0.15, -0.01), b.step(tc, ts, 0.15, -0.01)
+        assert np.array_equal(_states(sa), _states(sb)) and sa.lambda_m == sb.lambda_m

@@ -342,6 +342,7 @@ void model_reset(ModelData *m)
     m->clamp_count = 0;
     m->hist_count = 0;
     m->l_cache_valid = 0;
+    m->stage_valid = 0;
     memset(m->tau_hub, 0, sizeof(m->tau_hub));
 }
 
@@ -378,15 +379,86 @@ int model_initialize(ModelData *m, char *msg, int len)
     return 0;
 }
 
+static int same_key(const double *a, const double *b)
+{
+    return a[0] == b[0] && a[1] == b[1] && a[2] == b[2] && a[3] == b[3];
+}
+
+/* the coefficients (X, V_T, V_m, h) moved by more than STAGE_MAX_CHANGE since the factorisation (stepper._moved) */
+static int moved(const double *key0, const double *key)
+{
+    int i;
+    if (fabs(key[0] - key0[0]) > STAGE_MAX_CHANGE) return 1;
+    for (i = 1; i < 4; i++) if (fabs(key[i] - key0[i]) > STAGE_MAX_CHANGE * fabs(key0[i])) return 1;
+    return 0;
+}
+
+/* w with A w = r, A = L(X) + D gamma h V, from the LU of A0 at (X0, V0, h0) (stepper._stage_solve): w0 = A0^-1 r,
+ * then one refinement step w = w0 + A0^-1 (A0 - A) w0 with A0 - A = (X0 - X) L'(X0) + D (gh0 V0 - gh V) + O(dX^2),
+ * unless A0 is A */
+static void stage_solve(const ModelData *m, int k, int n, const Sparse *d, double dx, const double *dghv, int exact,
+                        const double *r, double *w)
+{
+    double res[N_MAX], vw[N_MAX], lw[N_MAX];
+    int i;
+    memcpy(w, r, sizeof(double) * n);
+    lu_solve(n, m->stage_lu[k], m->stage_piv[k], w);
+    if (exact) return;
+    for (i = 0; i < n; i++) vw[i] = dghv[i] * w[i];
+    spmv(n, d, vw, res);
+    if (dx != 0.0) {
+        matvec(n, m->stage_dl[k], w, lw);
+        for (i = 0; i < n; i++) res[i] += dx * lw[i];
+    }
+    lu_solve(n, m->stage_lu[k], m->stage_piv[k], res);
+    for (i = 0; i < n; i++) w[i] += res[i];
+}
+
+/* the stage matrices' LU at these coefficients, L'(X) and gamma h V beside them (FixedStepCore._factorise); with a
+ * wake, the L(X) formed here serves its adjoint while X stays the same */
+static int factorise(ModelData *m, const Flow *f, double h, const double *key, char *msg, int len)
+{
+    double L[N_MAX * N_MAX];
+    int k, i, j, info;
+    for (k = 0; k < 2; k++) {
+        SetTables t;
+        double *S = m->stage_lu[k], *ghv = m->stage_ghv[k];
+        int n;
+        set_tables(k, &t);
+        n = t.n;
+        if (n == 0) continue;
+        influence(&t, f->x, L, 0);
+        if (N_WAKE > 0) memcpy(k == 0 ? m->l_cache_c : m->l_cache_s, L, sizeof(double) * n * n);
+        for (i = 0; i < n; i++) ghv[i] = (GAMMA_SDIRK * h) * (i == t.i01 ? f->v_t : f->v_m);
+        /* L + D (gamma h V), D sparse (the numpy core rounds it the same way) */
+        memcpy(S, L, sizeof(double) * n * n);
+        for (i = 0; i < n; i++)
+            for (j = t.d_sp.row[i]; j < t.d_sp.row[i + 1]; j++) {
+                int c = t.d_sp.col[j];
+                S[i * n + c] += t.d_sp.val[j] * ghv[c];
+            }
+        info = lu_factor(n, S, m->stage_piv[k]);
+        if (info) {
+            m->stage_valid = 0;
+            snprintf(msg, len, "stage matrix of set %d is singular (pivot %d)", k, info);
+            return -1;
+        }
+        influence(&t, f->x, m->stage_dl[k], 1);
+    }
+    if (N_WAKE > 0) { m->l_cache_x = f->x; m->l_cache_valid = 1; }
+    memcpy(m->stage_key, key, sizeof(m->stage_key));
+    m->stage_valid = 1;
+    return 0;
+}
+
 /* one internal step of length h = Omega dt in rotor time (inflow_core.stepper.FixedStepCore.step) */
 static int core_step(ModelData *m, const double *tau, double mu, double lf, double h, char *msg, int len)
 {
     double lam_mid, new_lambda;
     static const double gam = GAMMA_SDIRK;
-    double Lbuf[2][N_MAX * N_MAX], S[N_MAX * N_MAX], *Lmid = Lbuf[0];
-    double v[N_MAX], ghv[N_MAX], base[N_MAX], dtau[N_MAX], w1[N_MAX], f1[N_MAX], w2[N_MAX], r2[N_MAX], vw[N_MAX], lw[N_MAX];
-    double next[N_ALL], next_nh[N_ALL], gh;
-    int piv[N_MAX], k, i, j, info;
+    double v[N_MAX], ghv[N_MAX], dghv[N_MAX], base[N_MAX], dtau[N_MAX], r1[N_MAX], w1[N_MAX], f1[N_MAX], w2[N_MAX];
+    double r2[N_MAX], vw[N_MAX], lw[N_MAX], next[N_ALL], next_nh[N_ALL], gh, key[4], dx;
+    int piv[N_MAX], k, i, j, exact;
     Flow f;
     if (!m->has_prev || m->h_prev <= 0.0) lam_mid = m->lambda_m;
     else lam_mid = m->lambda_m + 0.5 * (h / m->h_prev) * (m->lambda_m - m->lambda_prev);
@@ -396,36 +468,30 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         return -1;
     }
     gh = gam * h;
+    key[0] = f.x; key[1] = f.v_t; key[2] = f.v_m; key[3] = h;
+    /* refreshed as in FixedStepCore.step: every STAGE_REFRESH steps or on a coefficient move, unless unchanged */
+    if (!m->stage_valid || (!same_key(m->stage_key, key) && (m->steps % STAGE_REFRESH == 0 || moved(m->stage_key, key))))
+        if (factorise(m, &f, h, key, msg, len)) return -1;
+    exact = same_key(m->stage_key, key);
+    dx = m->stage_key[0] - f.x;
     for (k = 0; k < 2; k++) {
         SetTables t;
-        double *L = Lbuf[k];
         int n;
         set_tables(k, &t);
         n = t.n;
         if (n == 0) continue;
-        influence(&t, f.x, L, 0);
-        if (N_WAKE > 0) memcpy(k == 0 ? m->l_cache_c : m->l_cache_s, L, sizeof(double) * n * n);
         for (i = 0; i < n; i++) v[i] = i == t.i01 ? f.v_t : f.v_m;
-        /* the stage matrix L + D (gamma h V), D sparse (the numpy core rounds it the same way) */
-        memcpy(S, L, sizeof(double) * n * n);
         for (i = 0; i < n; i++) ghv[i] = gh * v[i];
-        for (i = 0; i < n; i++)
-            for (j = t.d_sp.row[i]; j < t.d_sp.row[i + 1]; j++) {
-                int c = t.d_sp.col[j];
-                S[i * n + c] += t.d_sp.val[j] * ghv[c];
-            }
-        info = lu_factor(n, S, piv);
-        if (info) { snprintf(msg, len, "stage matrix of set %d is singular (pivot %d)", k, info); return -1; }
+        for (i = 0; i < n; i++) dghv[i] = m->stage_ghv[k][i] - ghv[i];
         memcpy(base, m->nh + k * N_C, sizeof(double) * n);   /* M_NH alpha */
         spmv(n, &t.d_sp, tau + k * N_C, dtau);
-        for (i = 0; i < n; i++) w1[i] = base[i] + gh * dtau[i];
-        lu_solve(n, S, piv, w1);
+        for (i = 0; i < n; i++) r1[i] = base[i] + gh * dtau[i];
+        stage_solve(m, k, n, &t.d_sp, dx, dghv, exact, r1, w1);
         for (i = 0; i < n; i++) vw[i] = v[i] * w1[i];
         spmv(n, &t.d_sp, vw, f1);
         for (i = 0; i < n; i++) f1[i] = dtau[i] - f1[i];   /* M_NH alpha* of stage 1 = D (tau - V W1) */
         for (i = 0; i < n; i++) r2[i] = base[i] + ((1.0 - gam) * h) * f1[i] + gh * dtau[i];
-        memcpy(w2, r2, sizeof(double) * n);
-        lu_solve(n, S, piv, w2);
+        stage_solve(m, k, n, &t.d_sp, dx, dghv, exact, r2, w2);
         /* M_NH alpha_new = L W2 = r2 - gamma h D V W2 (the stage equation; D sparse, no dense product) */
         for (i = 0; i < n; i++) vw[i] = v[i] * w2[i];
         spmv(n, &t.d_sp, vw, lw);
@@ -443,7 +509,8 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         set_tables(0, &t);
         if (!m->have_row || m->steps % CONSISTENCY_REFRESH == 0 || fabs(f.x - m->row_x) > CONSISTENCY_MAX_DX) {
             double loo[N_CO * N_CO], dL[N_C * N_C], tq[N_CO];
-            for (i = 0; i < N_CO; i++) for (j = 0; j < N_CO; j++) loo[i * N_CO + j] = Lmid[i * N_C + j];
+            influence(&t, f.x, dL, 0);   /* L(X) of the cosine set; its odd block */
+            for (i = 0; i < N_CO; i++) for (j = 0; j < N_CO; j++) loo[i * N_CO + j] = dL[i * N_C + j];
             if (lu_factor(N_CO, loo, piv)) {
                 snprintf(msg, len, "odd influence block singular at X = %g", f.x);
                 return -1;
@@ -473,7 +540,6 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         }
         new_lambda = lam;
     }
-    if (N_WAKE > 0) { m->l_cache_x = f.x; m->l_cache_valid = 1; }
     for (i = 0; i < N_ALL; i++) if (!isfinite(next[i])) { snprintf(msg, len, "the step produced non-finite states"); return -1; }
     if (!isfinite(new_lambda)) { snprintf(msg, len, "the step produced a non-finite mean inflow"); return -1; }
     memcpy(m->alpha, next, sizeof(next));

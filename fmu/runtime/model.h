@@ -10,6 +10,8 @@
 
 #include "config.h"
 
+#define N_MAX (N_C > N_S ? N_C : N_S)
+
 typedef struct {
     /* inputs (SI, hub frame: x nose, y right, z down the shaft) */
     double rotor_speed, air_density, freestream[3], thrust, roll_moment, pitch_moment;
@@ -43,6 +45,11 @@ typedef struct {
      * the outputs' X (L is a function of X alone), so a stale cache after a failed doStep is never used wrongly */
     double l_cache_c[N_C * N_C], l_cache_s[(N_S > 0 ? N_S : 1) * (N_S > 0 ? N_S : 1)], l_cache_x;
     int l_cache_valid;
+    /* per set, the LU of the stage matrix L + gamma h D V at the coefficients stage_key = (X, V_T, V_m, h), with
+     * L'(X) and gamma h V there, refreshed every STAGE_REFRESH steps or when they move by more than STAGE_MAX_CHANGE
+     * (inflow_core.stepper): outside MODEL_PREFIX (a failed doStep keeps the newer LU, consistent with its key) */
+    double stage_lu[2][N_MAX * N_MAX], stage_dl[2][N_MAX * N_MAX], stage_ghv[2][N_MAX], stage_key[4];
+    int stage_piv[2][N_MAX], stage_valid;
 } ModelData;
 
 #define MODEL_PREFIX offsetof(ModelData, hist_x)

@@ -5,7 +5,6 @@
 #include "model.h"
 
 #define N_ALL (N_C + N_S)
-#define N_MAX (N_C > N_S ? N_C : N_S)
 #define PI 3.14159265358979323846
 
 /* a matrix's exact nonzeros in compressed sparse rows (generate._csr) */
