@@ -222,7 +222,7 @@ def render_config_h(spec: FmuSpec) -> str:
         "N_OUT": n_grid + len(field_slots), "N_WAKE": len(wake_slots), "WAKE_DIM": max(len(wake_slots), 1),
         "WAKE_N_CHI": WAKE_SKEW_NODES, "WAKE_N_BETA": WAKE_AZIMUTHS, "WAKE_ROWS": WAKE_ROWS,
         "WAKE_SAMPLE_STEPS": sample_steps, "WAKE_LEVELS": wake_levels(spec) if wake_slots else 1,
-        "MAX_POW": max(c.max_power, s.max_power), "I01": c.index_01,
+        "MAX_POW": max(c.max_power, s.max_power), "M_MAX": max(m for m, _ in c.states), "I01": c.index_01,
         "I12C": c.states.index((1, 2)) if (1, 2) in c.states else -1,
         "I12S": s.states.index((1, 2)) if (1, 2) in s.states else -1,
         "CONSISTENCY_REFRESH": CONSISTENCY_REFRESH, "STAGE_REFRESH": STAGE_REFRESH,

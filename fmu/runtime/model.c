@@ -224,12 +224,14 @@ static void loads(const ModelData *m, const Nondim *d, double *tau)
 /* rotate harmonic pairs: the same field seen from an azimuth origin moved by delta (psi' = psi + delta) */
 void rotate_states(const double *in, double *out, double delta)
 {
-    int i;
+    double cm[M_MAX + 1], sm[M_MAX + 1];   /* cos, sin of m delta per harmonic m, formed once per m */
+    int i, m;
+    for (m = 0; m <= M_MAX; m++) { cm[m] = cos(m * delta); sm[m] = sin(m * delta); }
     memcpy(out, in, sizeof(double) * N_ALL);
     for (i = 0; i < N_C; i++) {
         int j = T_PAIR_C[i];
         if (j >= 0) {
-            double a = in[i], b = in[N_C + j], c = cos(T_M_C[i] * delta), s = sin(T_M_C[i] * delta);
+            double a = in[i], b = in[N_C + j], c = cm[T_M_C[i]], s = sm[T_M_C[i]];
             out[i] = a * c - b * s;
             out[N_C + j] = a * s + b * c;
         }
