@@ -239,7 +239,8 @@ class FixedStepCore:
             new_lambda = self._mean_inflow(row, drow, row_x, g, flow, mu, lambda_f)
         else:
             new_lambda = st.lambda_m
-        if not (np.isfinite(new_alpha[0]).all() and np.isfinite(new_alpha[1]).all() and math.isfinite(new_lambda)):
+        # one sum per set: a sum of finite states is finite unless they reach 1e305, far past any blow-up check
+        if not (math.isfinite(new_alpha[0].sum()) and math.isfinite(new_alpha[1].sum()) and math.isfinite(new_lambda)):
             raise InflowConfigError("the step produced non-finite states; check the inputs")
         self.state = CoreState(
             new_alpha[0], new_alpha[1], new_lambda, st.lambda_m, st.steps + 1, st.clamp_count + flow.clamped, flow,
