@@ -161,14 +161,6 @@ static int lu_factor(int n, double *a, int *piv)
     return 0;
 }
 
-static void lu_solve(int n, const double *lu, const int *piv, double *b)
-{
-    int i;
-    for (i = 0; i < n; i++) if (piv[i] != i) { double t = b[i]; b[i] = b[piv[i]]; b[piv[i]] = t; }
-    for (i = 0; i < n; i++) b[i] -= dot4(i, lu + i * n, b);
-    for (i = n - 1; i >= 0; i--) b[i] = (b[i] - dot4(n - 1 - i, lu + i * n + i + 1, b + i + 1)) / lu[i * n + i];
-}
-
 /* solve A^T y = b from the LU of A */
 static void lu_solve_transposed(int n, const double *lu, const int *piv, double *b)
 {
@@ -395,25 +387,46 @@ static int moved(const double *key0, const double *key)
     return 0;
 }
 
-/* w with A w = r, A = L(X) + D gamma h V, from the LU of A0 at (X0, V0, h0) (stepper._stage_solve): w0 = A0^-1 r,
- * then one refinement step w = w0 + A0^-1 (A0 - A) w0 with A0 - A = (X0 - X) L'(X0) + D (gh0 V0 - gh V) + O(dX^2),
- * unless A0 is A */
-static void stage_solve(const ModelData *m, int k, int n, const Sparse *d, double dx, const double *dghv, int exact,
-                        const double *r, double *w)
+/* lu_solve for both sets at once, row by row in lockstep: the two substitutions are independent chains, so one
+ * fills the other's latency; each set sees exactly the operations of lu_solve */
+static void lu_solve2(const int *n, const double *const *lu, const int *const *piv, double *const *b)
 {
-    double res[N_MAX], vw[N_MAX], lw[N_MAX];
-    int i;
-    memcpy(w, r, sizeof(double) * n);
-    lu_solve(n, m->stage_lu[k], m->stage_piv[k], w);
+    int i, k, t, nmax = n[0] > n[1] ? n[0] : n[1];
+    for (k = 0; k < 2; k++)
+        for (i = 0; i < n[k]; i++) if (piv[k][i] != i) { double x = b[k][i]; b[k][i] = b[k][piv[k][i]]; b[k][piv[k][i]] = x; }
+    for (i = 0; i < nmax; i++)
+        for (k = 0; k < 2; k++) if (i < n[k]) b[k][i] -= dot4(i, lu[k] + i * n[k], b[k]);
+    for (t = 0; t < nmax; t++)
+        for (k = 0; k < 2; k++) {
+            int r = n[k] - 1 - t;
+            if (r >= 0) b[k][r] = (b[k][r] - dot4(n[k] - 1 - r, lu[k] + r * n[k] + r + 1, b[k] + r + 1)) / lu[k][r * n[k] + r];
+        }
+}
+
+/* w with A w = r per set, A = L(X) + D gamma h V, from the LU of A0 at (X0, V0, h0) (stepper._stage_solve):
+ * w0 = A0^-1 r, then one refinement step w = w0 + A0^-1 (A0 - A) w0 with A0 - A = (X0 - X) L'(X0) + D (gh0 V0 - gh V)
+ * + O(dX^2), unless A0 is A; both sets at once */
+static void stage_solve(const ModelData *m, const SetTables *t, const int *n, double dx, double (*dghv)[N_MAX],
+                        int exact, double (*r)[N_MAX], double (*w)[N_MAX])
+{
+    double res[2][N_MAX], vw[N_MAX], lw[N_MAX];
+    const double *lu[2] = {m->stage_lu[0], m->stage_lu[1]};
+    const int *piv[2] = {m->stage_piv[0], m->stage_piv[1]};
+    double *bw[2] = {w[0], w[1]}, *br[2] = {res[0], res[1]};
+    int i, k;
+    for (k = 0; k < 2; k++) memcpy(w[k], r[k], sizeof(double) * n[k]);
+    lu_solve2(n, lu, piv, bw);
     if (exact) return;
-    for (i = 0; i < n; i++) vw[i] = dghv[i] * w[i];
-    spmv(n, d, vw, res);
-    if (dx != 0.0) {
-        matvec(n, m->stage_dl[k], w, lw);
-        for (i = 0; i < n; i++) res[i] += dx * lw[i];
+    for (k = 0; k < 2; k++) {
+        for (i = 0; i < n[k]; i++) vw[i] = dghv[k][i] * w[k][i];
+        spmv(n[k], &t[k].d_sp, vw, res[k]);
+        if (dx != 0.0) {
+            matvec(n[k], m->stage_dl[k], w[k], lw);
+            for (i = 0; i < n[k]; i++) res[k][i] += dx * lw[i];
+        }
     }
-    lu_solve(n, m->stage_lu[k], m->stage_piv[k], res);
-    for (i = 0; i < n; i++) w[i] += res[i];
+    lu_solve2(n, lu, piv, br);
+    for (k = 0; k < 2; k++) for (i = 0; i < n[k]; i++) w[k][i] += res[k][i];
 }
 
 /* the stage matrices' LU at these coefficients, L'(X) and gamma h V beside them (FixedStepCore._factorise); with a
@@ -458,9 +471,10 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
 {
     double lam_mid, new_lambda;
     static const double gam = GAMMA_SDIRK;
-    double v[N_MAX], ghv[N_MAX], dghv[N_MAX], base[N_MAX], dtau[N_MAX], r1[N_MAX], w1[N_MAX], f1[N_MAX], w2[N_MAX];
-    double r2[N_MAX], vw[N_MAX], lw[N_MAX], next[N_ALL], next_nh[N_ALL], gh, key[4], dx;
-    int piv[N_MAX], k, i, j, exact;
+    double v[2][N_MAX], ghv[2][N_MAX], dghv[2][N_MAX], base[2][N_MAX], dtau[2][N_MAX], r1[2][N_MAX], w1[2][N_MAX];
+    double f1[2][N_MAX], w2[2][N_MAX], r2[2][N_MAX], vw[N_MAX], lw[N_MAX], next[N_ALL], next_nh[N_ALL], gh, key[4], dx;
+    int piv[N_MAX], n[2], k, i, j, exact;
+    SetTables ts[2];
     Flow f;
     if (!m->has_prev || m->h_prev <= 0.0) lam_mid = m->lambda_m;
     else lam_mid = m->lambda_m + 0.5 * (h / m->h_prev) * (m->lambda_m - m->lambda_prev);
@@ -476,29 +490,31 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         if (factorise(m, &f, h, key, msg, len)) return -1;
     exact = same_key(m->stage_key, key);
     dx = m->stage_key[0] - f.x;
+    for (k = 0; k < 2; k++) {   /* both sets advance together, so that their substitutions interleave */
+        const SetTables *t = &ts[k];
+        set_tables(k, &ts[k]);
+        n[k] = t->n;
+        for (i = 0; i < n[k]; i++) v[k][i] = i == t->i01 ? f.v_t : f.v_m;
+        for (i = 0; i < n[k]; i++) ghv[k][i] = gh * v[k][i];
+        for (i = 0; i < n[k]; i++) dghv[k][i] = m->stage_ghv[k][i] - ghv[k][i];
+        memcpy(base[k], m->nh + k * N_C, sizeof(double) * n[k]);   /* M_NH alpha */
+        spmv(n[k], &t->d_sp, tau + k * N_C, dtau[k]);
+        for (i = 0; i < n[k]; i++) r1[k][i] = base[k][i] + gh * dtau[k][i];
+    }
+    stage_solve(m, ts, n, dx, dghv, exact, r1, w1);
     for (k = 0; k < 2; k++) {
-        SetTables t;
-        int n;
-        set_tables(k, &t);
-        n = t.n;
-        if (n == 0) continue;
-        for (i = 0; i < n; i++) v[i] = i == t.i01 ? f.v_t : f.v_m;
-        for (i = 0; i < n; i++) ghv[i] = gh * v[i];
-        for (i = 0; i < n; i++) dghv[i] = m->stage_ghv[k][i] - ghv[i];
-        memcpy(base, m->nh + k * N_C, sizeof(double) * n);   /* M_NH alpha */
-        spmv(n, &t.d_sp, tau + k * N_C, dtau);
-        for (i = 0; i < n; i++) r1[i] = base[i] + gh * dtau[i];
-        stage_solve(m, k, n, &t.d_sp, dx, dghv, exact, r1, w1);
-        for (i = 0; i < n; i++) vw[i] = v[i] * w1[i];
-        spmv(n, &t.d_sp, vw, f1);
-        for (i = 0; i < n; i++) f1[i] = dtau[i] - f1[i];   /* M_NH alpha* of stage 1 = D (tau - V W1) */
-        for (i = 0; i < n; i++) r2[i] = base[i] + ((1.0 - gam) * h) * f1[i] + gh * dtau[i];
-        stage_solve(m, k, n, &t.d_sp, dx, dghv, exact, r2, w2);
+        for (i = 0; i < n[k]; i++) vw[i] = v[k][i] * w1[k][i];
+        spmv(n[k], &ts[k].d_sp, vw, f1[k]);
+        for (i = 0; i < n[k]; i++) f1[k][i] = dtau[k][i] - f1[k][i];   /* M_NH alpha* of stage 1 = D (tau - V W1) */
+        for (i = 0; i < n[k]; i++) r2[k][i] = base[k][i] + ((1.0 - gam) * h) * f1[k][i] + gh * dtau[k][i];
+    }
+    stage_solve(m, ts, n, dx, dghv, exact, r2, w2);
+    for (k = 0; k < 2; k++) {
         /* M_NH alpha_new = L W2 = r2 - gamma h D V W2 (the stage equation; D sparse, no dense product) */
-        for (i = 0; i < n; i++) vw[i] = v[i] * w2[i];
-        spmv(n, &t.d_sp, vw, lw);
-        for (i = 0; i < n; i++) next_nh[k * N_C + i] = r2[i] - gh * lw[i];
-        spmv(n, &t.mnh_inv_sp, next_nh + k * N_C, next + k * N_C);
+        for (i = 0; i < n[k]; i++) vw[i] = v[k][i] * w2[k][i];
+        spmv(n[k], &ts[k].d_sp, vw, lw);
+        for (i = 0; i < n[k]; i++) next_nh[k * N_C + i] = r2[k][i] - gh * lw[i];
+        spmv(n[k], &ts[k].mnh_inv_sp, next_nh + k * N_C, next + k * N_C);
     }
     /* lambda_m = G [L_oo(X)^-1 (M_NH alpha_c)_odd]_(0,1) at the new state's own skew (FiniteStateModel.mean_inflow,
      * FixedStepCore._mean_inflow): the row q = e0^T L_oo^-1 and dq/dX are refreshed every CONSISTENCY_REFRESH
