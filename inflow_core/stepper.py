@@ -91,8 +91,9 @@ class CoreState:
     #: step).  Valid only while alpha_c and alpha_s are the very arrays it holds: assigning new state arrays
     #: (never modify them in place) makes ``nh_states`` recompute the products.
     nh: tuple | None = None
-    #: per set, (coefficients (X, V_T, V_m, h), A₀⁻¹) of the last factorisation of the stage matrix: part of the
-    #: state so that a restored state continues bit for bit (the arrays are never modified in place: shared by copies)
+    #: per set, (coefficients (X, V_T, V_m, h), (LU, pivots) of A₀, L'(X₀), γh₀V₀) of the last factorisation of the
+    #: stage matrix (``FixedStepCore._factorise``): part of the state so that a restored state continues bit for bit
+    #: (the arrays are never modified in place: shared by copies)
     stage: tuple = (None, None)
 
     def nh_states(self, model: FiniteStateModel) -> tuple[np.ndarray, np.ndarray]:
@@ -204,8 +205,11 @@ class FixedStepCore:
         nh = st.nh_states(self.model)
         key = (flow.X, flow.V_T, flow.V_m, h)
         gh = GAMMA_SDIRK * h
+        L_cos = None  # L(X) of the cosine set when this step forms it (a refresh), shared with the mean-inflow row
         if stage[0] is None or (stage[0][0] != key and (st.steps % STAGE_REFRESH == 0 or _moved(stage[0][0], key))):
-            stage = [None if s.size == 0 else self._factorise(s, flow, h) for s in self.model.sets]
+            L_cos = self.model.cos.influence(flow.X)
+            stage = [None if s.size == 0 else self._factorise(s, flow, h, L_cos if k == 0 else s.influence(flow.X))
+                     for k, s in enumerate(self.model.sets)]  # fmt: skip
         exact = stage[0][0] == key  # the factorisation is of this very A: no refinement
         for k, (sset, alpha, tau) in enumerate(zip(self.model.sets, (st.alpha_c, st.alpha_s), (tau_c, tau_s),
                                                    strict=True)):  # fmt: skip
@@ -233,7 +237,7 @@ class FixedStepCore:
         row, drow, row_x = st.consistency_row, st.consistency_drow, st.consistency_x
         if self.mode == "rotor":  # the cosine set always holds (0, 1)
             if row is None or st.steps % CONSISTENCY_REFRESH == 0 or abs(flow.X - row_x) > CONSISTENCY_MAX_DX:
-                row, drow = self._mean_inflow_rows(self.model.cos.influence(flow.X), flow.X)
+                row, drow = self._mean_inflow_rows(self.model.cos.influence(flow.X) if L_cos is None else L_cos, flow.X)
                 row_x = flow.X
             g = new_nh[0][: self.model.cos.n_odd]  # (M_NH α_c)_odd
             new_lambda = self._mean_inflow(row, drow, row_x, g, flow, mu, lambda_f)
@@ -249,19 +253,20 @@ class FixedStepCore:
         return self.state
 
     @staticmethod
-    def _factorise(sset, flow: FlowCoefficients, h: float) -> tuple:
-        """(coefficients, LU of A = L + D γhV, L'(X), γhV) at these coefficients (``CoreState.stage``)."""
+    def _factorise(sset, flow: FlowCoefficients, h: float, L: np.ndarray) -> tuple:
+        """(coefficients, LU of the SDIRK stage matrix A = L + D γhV of M_NH α* = D(τ − V L⁻¹ M_NH α) (THEORY 2.7,
+        12), L'(X), γhV) at these coefficients, L = L(X) given (``CoreState.stage``)."""
         ghv = (GAMMA_SDIRK * h) * sset.v_vector(flow)
-        lu, piv, info = lapack.dgetrf(sset.influence(flow.X) + sset.D * ghv)
+        lu, piv, info = lapack.dgetrf(L + sset.D * ghv)
         if info != 0:
             raise InflowConfigError(f"stage matrix of the {sset.kind} set is singular (info={info})")
         return (flow.X, flow.V_T, flow.V_m, h), (lu, piv), sset.influence_dx(flow.X), ghv
 
-    def _mean_inflow_rows(self, L_mid: np.ndarray, x: float) -> tuple[np.ndarray, np.ndarray]:
+    def _mean_inflow_rows(self, L_cos: np.ndarray, x: float) -> tuple[np.ndarray, np.ndarray]:
         """q = e0ᵀ L_oo(X)⁻¹ and dq/dX = −q L_oo'(X) L_oo(X)⁻¹ for the (0,1) row (``model.mean_inflow``)."""
         cos = self.model.cos
         k = cos.n_odd
-        lu, piv, info = lapack.dgetrf(L_mid[:k, :k])
+        lu, piv, info = lapack.dgetrf(L_cos[:k, :k])
         if info != 0:
             raise InflowConfigError(f"odd influence block is singular at X = {x!r}")
         e0 = np.zeros(k)

@@ -429,9 +429,10 @@ static void stage_solve(const ModelData *m, const SetTables *t, const int *n, do
     for (k = 0; k < 2; k++) for (i = 0; i < n[k]; i++) w[k][i] += res[k][i];
 }
 
-/* the stage matrices' LU at these coefficients, L'(X) and gamma h V beside them (FixedStepCore._factorise); with a
- * wake, the L(X) formed here serves its adjoint while X stays the same */
-static int factorise(ModelData *m, const Flow *f, double h, const double *key, char *msg, int len)
+/* the stage matrices' LU at these coefficients, L'(X) and gamma h V beside them (FixedStepCore._factorise; THEORY
+ * 2.7, 12); the cosine set's L(X) is left in l_cos for the mean-inflow row of the same step, and with a wake the
+ * L(X) formed here serves its adjoint while X stays the same */
+static int factorise(ModelData *m, const Flow *f, double h, const double *key, double *l_cos, char *msg, int len)
 {
     double L[N_MAX * N_MAX];
     int k, i, j, info;
@@ -443,6 +444,7 @@ static int factorise(ModelData *m, const Flow *f, double h, const double *key, c
         n = t.n;
         if (n == 0) continue;
         influence(&t, f->x, L, 0);
+        if (k == 0) memcpy(l_cos, L, sizeof(double) * n * n);
         if (N_WAKE > 0) memcpy(k == 0 ? m->l_cache_c : m->l_cache_s, L, sizeof(double) * n * n);
         for (i = 0; i < n; i++) ghv[i] = (GAMMA_SDIRK * h) * (i == t.i01 ? f->v_t : f->v_m);
         /* L + D (gamma h V), D sparse (the numpy core rounds it the same way) */
@@ -473,7 +475,8 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
     static const double gam = GAMMA_SDIRK;
     double v[2][N_MAX], ghv[2][N_MAX], dghv[2][N_MAX], base[2][N_MAX], dtau[2][N_MAX], r1[2][N_MAX], w1[2][N_MAX];
     double f1[2][N_MAX], w2[2][N_MAX], r2[2][N_MAX], vw[N_MAX], lw[N_MAX], next[N_ALL], next_nh[N_ALL], gh, key[4], dx;
-    int piv[N_MAX], n[2], k, i, j, exact;
+    double l_cos[N_C * N_C];   /* the cosine set's L(X), when this step forms it (a refresh) */
+    int piv[N_MAX], n[2], k, i, j, exact, have_l_cos = 0;
     SetTables ts[2];
     Flow f;
     if (!m->has_prev || m->h_prev <= 0.0) lam_mid = m->lambda_m;
@@ -486,8 +489,10 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
     gh = gam * h;
     key[0] = f.x; key[1] = f.v_t; key[2] = f.v_m; key[3] = h;
     /* refreshed as in FixedStepCore.step: every STAGE_REFRESH steps or on a coefficient move, unless unchanged */
-    if (!m->stage_valid || (!same_key(m->stage_key, key) && (m->steps % STAGE_REFRESH == 0 || moved(m->stage_key, key))))
-        if (factorise(m, &f, h, key, msg, len)) return -1;
+    if (!m->stage_valid || (!same_key(m->stage_key, key) && (m->steps % STAGE_REFRESH == 0 || moved(m->stage_key, key)))) {
+        if (factorise(m, &f, h, key, l_cos, msg, len)) return -1;
+        have_l_cos = 1;
+    }
     exact = same_key(m->stage_key, key);
     dx = m->stage_key[0] - f.x;
     for (k = 0; k < 2; k++) {   /* both sets advance together, so that their substitutions interleave */
@@ -527,8 +532,8 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         set_tables(0, &t);
         if (!m->have_row || m->steps % CONSISTENCY_REFRESH == 0 || fabs(f.x - m->row_x) > CONSISTENCY_MAX_DX) {
             double loo[N_CO * N_CO], dL[N_C * N_C], tq[N_CO];
-            influence(&t, f.x, dL, 0);   /* L(X) of the cosine set; its odd block */
-            for (i = 0; i < N_CO; i++) for (j = 0; j < N_CO; j++) loo[i * N_CO + j] = dL[i * N_C + j];
+            if (!have_l_cos) influence(&t, f.x, l_cos, 0);   /* L(X) of the cosine set; its odd block */
+            for (i = 0; i < N_CO; i++) for (j = 0; j < N_CO; j++) loo[i * N_CO + j] = l_cos[i * N_C + j];
             if (lu_factor(N_CO, loo, piv)) {
                 snprintf(msg, len, "odd influence block singular at X = %g", f.x);
                 return -1;

@@ -4,7 +4,8 @@ FMU package, which adds the native figures).
 Timings are medians and p99 over repeated calls in one run.  The core step
 is measured on a manoeuvre whose inputs change every step (C_T and μ vary, so V and χ change every step: the stage
 matrices are refactored every STAGE_REFRESH steps, or sooner when they move, and refined in between; the p99 is a
-refresh step) and, separately, in a steady trim (χ repeats to the bit, so the refinement skips the L'(X) product).
+refresh step) and, separately, in a steady trim (the coefficients move by rounding only; a step where they
+repeat to the bit solves exactly, without the refinement).
 """
 
 from __future__ import annotations
