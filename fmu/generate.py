@@ -165,6 +165,13 @@ def _csr(prefix: str, mat: np.ndarray) -> dict[str, np.ndarray]:
     return {f"{prefix}_ROW": ptr, f"{prefix}_COL": cols.astype(np.int32), f"{prefix}_VAL": mat[rows, cols]}
 
 
+def _pad_rows(mat: np.ndarray, multiple: int) -> np.ndarray:
+    """The matrix with zero columns appended up to a multiple of ``multiple`` (the runtime's rows are whole vector
+    blocks; a zero column changes no output)."""
+    pad = -mat.shape[1] % multiple
+    return np.hstack([mat, np.zeros((mat.shape[0], pad))]) if pad else mat
+
+
 @functools.lru_cache(maxsize=4)
 def tables(spec: FmuSpec) -> dict[str, np.ndarray]:
     """The generated tables (cached per spec: the wake tables take ~20 ms per tabulated point; do not mutate)."""
@@ -174,8 +181,7 @@ def tables(spec: FmuSpec) -> dict[str, np.ndarray]:
     t: dict[str, np.ndarray] = {}
     for suffix, s in (("C", model.cos), ("S", model.sin)):
         t[f"T_GAMMA_{suffix}"] = s.gamma.ravel()
-        for name, mat in (("D", s.D), ("MNHINV", s.M_NH_inv)):
-            t.update(_csr(f"T_{name}_{suffix}", mat))  # sparse (6-10 % filled): the per-step products
+        t.update(_csr(f"T_D_{suffix}", s.D))  # sparse (6 % filled): the per-step products
         t[f"T_S_{suffix}"] = s.S
         t[f"T_P1_{suffix}"] = s.p1.ravel().astype(np.int8)
         t[f"T_P2_{suffix}"] = s.p2.ravel().astype(np.int8)
@@ -187,7 +193,16 @@ def tables(spec: FmuSpec) -> dict[str, np.ndarray]:
     )
     # the field from M_NH α (FiniteStateModel.alpha_from_nh): for (12, 8) its rounding bound |T M_NH⁻¹||M_NH α|
     # is 3e3 times the output, against 8e6 through α first (cond(M_NH) ≈ 4e6)
-    t["T_MAP"] = (fmap._stacked @ model.alpha_from_nh()).ravel()
+    # by state (one row per state, the points across it, zero padded to 8 lanes: the runtime sums rows): NH w at
+    # every output point; MD w, u and v at the field probes.  The disk grid lies on the disk (η = 0), where the MD
+    # weight is 0 (THEORY 4.5), so its MD and in-plane rows are not needed
+    stacked = fmap._stacked @ model.alpha_from_nh()
+    n_out, n_grid = pts.shape[0], spec.grid_radii * spec.grid_azimuths
+    if np.any(fmap.eta[:n_grid] != 0.0):
+        raise AssertionError("the disk grid must lie on the disk (eta = 0)")
+    field = [stacked[b * n_out + n_grid : (b + 1) * n_out] for b in (1, 2, 3)]  # MD w, u, v of the field probes
+    t["T_MAP_NH"] = _pad_rows(stacked[:n_out].T, 8).ravel()
+    t["T_MAP_FIELD"] = _pad_rows(np.vstack(field).T, 8).ravel() if n_out > n_grid else np.zeros(8)
     t["T_OUT_X"] = pts[:, 0]
     t["T_OUT_Y"] = pts[:, 1]
     t["T_OUT_ETA"] = fmap.eta

@@ -313,7 +313,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte serialized
     memcpy(&phase, p, sizeof(int));
     s->phase = (Phase)phase;
     for (i = 0; i < N_C + N_S; i++) {
-        if (!isfinite(s->m.alpha[i])) { if (!*state) free(s); log_fmi2(c, fmi2Error, "serialized state is not finite"); return fmi2Error; }
+        if (!isfinite(s->m.nh[i])) { if (!*state) free(s); log_fmi2(c, fmi2Error, "serialized state is not finite"); return fmi2Error; }
     }
     if (phase < ST_INSTANTIATED || phase > ST_TERMINATED || !isfinite(s->m.lambda_m) || !isfinite(s->m.lambda_prev)
         || model_check_inputs(&s->m, tag, sizeof(tag))) {

@@ -398,7 +398,7 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
     memcpy(&phase, p, sizeof(int));
     s->phase = (Phase)phase;
     for (i = 0; i < N_C + N_S; i++) {
-        if (!isfinite(s->m.alpha[i])) { if (!*FMUState) free(s); logf3(c, fmi3Error, "serialized state is not finite"); return fmi3Error; }
+        if (!isfinite(s->m.nh[i])) { if (!*FMUState) free(s); logf3(c, fmi3Error, "serialized state is not finite"); return fmi3Error; }
     }
     if (phase < ST_INSTANTIATED || phase > ST_TERMINATED || !isfinite(s->m.lambda_m) || !isfinite(s->m.lambda_prev)
         || model_check_inputs(&s->m, tag, sizeof(tag))) {

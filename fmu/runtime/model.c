@@ -11,12 +11,10 @@ void set_tables(int k, SetTables *t)
         t->n = N_C; t->gamma = T_GAMMA_C; t->s = T_S_C;
         t->p1 = T_P1_C; t->p2 = T_P2_C; t->sign = T_SIGN_C; t->i01 = I01;
         t->d_sp = (Sparse){T_D_C_ROW, T_D_C_COL, T_D_C_VAL};
-        t->mnh_inv_sp = (Sparse){T_MNHINV_C_ROW, T_MNHINV_C_COL, T_MNHINV_C_VAL};
     } else {
         t->n = N_S; t->gamma = T_GAMMA_S; t->s = T_S_S;
         t->p1 = T_P1_S; t->p2 = T_P2_S; t->sign = T_SIGN_S; t->i01 = -1;
         t->d_sp = (Sparse){T_D_S_ROW, T_D_S_COL, T_D_S_VAL};
-        t->mnh_inv_sp = (Sparse){T_MNHINV_S_ROW, T_MNHINV_S_COL, T_MNHINV_S_VAL};
     }
 }
 
@@ -100,12 +98,84 @@ void spmv(int n, const Sparse *a, const double *x, double *y)
     }
 }
 
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+/* the kernels below compiled for AVX-512, AVX2 and the x86-64 baseline, the variant chosen at load time (ifunc).
+ * Each lane keeps its own partial sums and no multiply-add is fused (ISO C mode: -ffp-contract=off), so every
+ * variant gives the same bits; only the speed differs */
+#define LANE_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#define LANE_INLINE __attribute__((always_inline)) inline   /* into each clone, compiled for its target */
+#else
+#define LANE_CLONES
+#define LANE_INLINE inline
+#endif
+
+/* y = x^T Z over the first width columns of rows at the given stride: y[i] = sum_j Z[j][i] x[j], j in order (one
+ * chain per column, the columns in vector lanes).  The stage products and the output maps stream their tables from
+ * the L2 cache: the step's cost is their bytes, so each row is read once, whole.  Inlined where the sizes are
+ * compile-time constants, so that the sums stay in vector registers (70 GB/s here against 58 in memory) */
+#define MAX2(a, b) ((a) > (b) ? (a) : (b))
+#define COLSUM_MAX MAX2(MAX2(K_STRIDE(N_MAX), MAP_NH_W), MAP_FIELD_W)
+static LANE_INLINE void colsum(int rows, int width, int stride, const double *restrict z, const double *restrict x,
+                               double *restrict y)
+{
+    double acc[COLSUM_MAX];
+    int i, j;
+    for (i = 0; i < width; i++) acc[i] = 0.0;
+    for (j = 0; j < rows; j++) {
+        const double *restrict zj = z + (size_t)j * stride;
+        double xj = x[j];
+        for (i = 0; i < width; i++) acc[i] += zj[i] * xj;
+    }
+    for (i = 0; i < width; i++) y[i] = acc[i];
+}
+
+/* solve A^T X = B in place (B: n rows of width entries at the given stride, width a multiple of SOLVE_CHUNK) from
+ * the LU of A (P A = L U, lu_factor): A^T = U^T L^T P, so X = P^T L^-T U^-T B (LAPACK dgetrs, trans): whole rows at
+ * a time, every column one backward-stable substitution.  The columns are independent: SOLVE_CHUNK of them at a
+ * time, so that a row's chunk stays in registers over its whole substitution and n rows of it in the L1 cache */
+#define SOLVE_CHUNK 32
+LANE_CLONES
+static void lu_solve_transposed_rows(int n, int width, int stride, const double *restrict lu,
+                                     const int *restrict piv, double *restrict b)
+{
+    int i, j, k, c0;
+    for (c0 = 0; c0 < width; c0 += SOLVE_CHUNK) {
+        double *restrict bc = b + c0;
+        for (i = 0; i < n; i++) {   /* U^T Y = B */
+            double acc[SOLVE_CHUNK], d = lu[i * n + i];
+            for (j = 0; j < SOLVE_CHUNK; j++) acc[j] = bc[(size_t)i * stride + j];
+            for (k = 0; k < i; k++) {
+                const double *restrict rk = bc + (size_t)k * stride;
+                double u = lu[k * n + i];
+                for (j = 0; j < SOLVE_CHUNK; j++) acc[j] -= u * rk[j];
+            }
+            for (j = 0; j < SOLVE_CHUNK; j++) bc[(size_t)i * stride + j] = acc[j] / d;
+        }
+        for (i = n - 1; i >= 0; i--) {   /* L^T Y2 = Y (unit diagonal) */
+            double acc[SOLVE_CHUNK];
+            for (j = 0; j < SOLVE_CHUNK; j++) acc[j] = bc[(size_t)i * stride + j];
+            for (k = i + 1; k < n; k++) {
+                const double *restrict rk = bc + (size_t)k * stride;
+                double l = lu[k * n + i];
+                for (j = 0; j < SOLVE_CHUNK; j++) acc[j] -= l * rk[j];
+            }
+            for (j = 0; j < SOLVE_CHUNK; j++) bc[(size_t)i * stride + j] = acc[j];
+        }
+    }
+    for (k = n - 1; k >= 0; k--)   /* P^T: the row swaps undone in reverse order */
+        if (piv[k] != k) {
+            double *ra = b + (size_t)k * stride, *rb = b + (size_t)piv[k] * stride;
+            for (j = 0; j < width; j++) { double t = ra[j]; ra[j] = rb[j]; rb[j] = t; }
+        }
+}
+
 /* LU with partial pivoting, row major, in place; returns 0 or the 1-based index of a zero pivot.
  * Right-looking in panels of LU_NB columns: the trailing rows get the panel's LU_NB rank-1 updates in one pass
  * (each element is loaded and stored once per panel instead of once per column), applied one after the other,
  * so every element sees the same operations in the same order as the unblocked algorithm: the factors are the
  * same to the bit.  The trailing pass is what memory bandwidth limited (n = 74 fills the L1 cache). */
 #define LU_NB 4
+LANE_CLONES
 static int lu_factor(int n, double *a, int *piv)
 {
     int kb, i, j, k;
@@ -274,7 +344,7 @@ static double steady_lambda(double tau01, double mu, double lambda_f)
     return sign * (lf >= -2.0 * lam_h ? best_max : best_min);
 }
 
-static void steady_states(const double *tau, const Flow *f, double *alpha, double *nh)
+static void steady_states(const double *tau, const Flow *f, double *nh)
 {
     int k, i;
     double L[N_MAX * N_MAX], w[N_MAX];
@@ -285,7 +355,6 @@ static void steady_states(const double *tau, const Flow *f, double *alpha, doubl
         influence(&t, f->x, L, 0);
         for (i = 0; i < t.n; i++) w[i] = tau[k * N_C + i] / (i == t.i01 ? f->v_t : f->v_m);
         matvec(t.n, L, w, nh + k * N_C);
-        spmv(t.n, &t.mnh_inv_sp, nh + k * N_C, alpha + k * N_C);
     }
 }
 
@@ -325,7 +394,6 @@ int model_check_inputs(const ModelData *m, char *msg, int len)
 
 void model_reset(ModelData *m)
 {
-    memset(m->alpha, 0, sizeof(m->alpha));
     memset(m->nh, 0, sizeof(m->nh));
     m->lambda_m = m->lambda_prev = m->h_prev = 0.0;
     m->has_prev = 0;
@@ -359,10 +427,10 @@ int model_initialize(ModelData *m, char *msg, int len)
                  d.lambda_f, d.ct);
         return -1;
     }
-    steady_states(tau, &f, m->alpha, m->nh);
+    steady_states(tau, &f, m->nh);
     {
         int i;
-        for (i = 0; i < N_ALL; i++) if (!isfinite(m->alpha[i])) { snprintf(msg, len, "the steady state is not finite (C_T = %g)", d.ct); return -1; }
+        for (i = 0; i < N_ALL; i++) if (!isfinite(m->nh[i])) { snprintf(msg, len, "the steady state is not finite (C_T = %g)", d.ct); return -1; }
     }
     m->lambda_m = lam;
     m->beta = d.beta;
@@ -387,58 +455,80 @@ static int moved(const double *key0, const double *key)
     return 0;
 }
 
-/* lu_solve for both sets at once, row by row in lockstep: the two substitutions are independent chains, so one
- * fills the other's latency; each set sees exactly the operations of lu_solve */
-static void lu_solve2(const int *n, const double *const *lu, const int *const *piv, double *const *b)
+/* q = D (v o W) for set k, where A W = r, A = L(X) + D gamma h V (stepper._stage_solve and the products after
+ * it), from the tables of A0 at (X0, V0, h0): W0 = A0^-1 r, then one refinement step W = W0 + A0^-1 (A0 - A) W0 with
+ * A0 - A = (X0 - X) L'(X0) + D (gh0 V0 - gh V) + O(dX^2), unless A0 is A.
+ * The step needs W only through D W and W_01 (v and gamma h V take one value at (0, 1) and another elsewhere), so W
+ * itself is never formed: D W0 = K r and W0_01 = a.r come from a pass over stage_k, L'(X0) W0 = P r from one over
+ * stage_p, and the refinement adds K e and a.e (P first: stage_k is then still in the L1 cache for both of its).  K, a and P are left solves with A0 (each row backward stable), so D W is as
+ * accurate as through an LU solve; an explicit A0^-1 would lose cond(A0) ~ 1e7 on it.
+ * dg_m, dg_t: gh0 V0 - gh V off and at (0, 1); d: column (0, 1) of D (zero for the sine set) */
+static LANE_INLINE void stage_apply(const ModelData *m, int k, int n, double dx, double dg_m, double dg_t,
+                                    double v_m, double v_t, const double *d, int exact, const double *r, double *q)
 {
-    int i, k, t, nmax = n[0] > n[1] ? n[0] : n[1];
-    for (k = 0; k < 2; k++)
-        for (i = 0; i < n[k]; i++) if (piv[k][i] != i) { double x = b[k][i]; b[k][i] = b[k][piv[k][i]]; b[k][piv[k][i]] = x; }
-    for (i = 0; i < nmax; i++)
-        for (k = 0; k < 2; k++) if (i < n[k]) b[k][i] -= dot4(i, lu[k] + i * n[k], b[k]);
-    for (t = 0; t < nmax; t++)
-        for (k = 0; k < 2; k++) {
-            int r = n[k] - 1 - t;
-            if (r >= 0) b[k][r] = (b[k][r] - dot4(n[k] - 1 - r, lu[k] + r * n[k] + r + 1, b[k] + r + 1)) / lu[k][r * n[k] + r];
-        }
-}
-
-/* w with A w = r per set, A = L(X) + D gamma h V, from the LU of A0 at (X0, V0, h0) (stepper._stage_solve):
- * w0 = A0^-1 r, then one refinement step w = w0 + A0^-1 (A0 - A) w0 with A0 - A = (X0 - X) L'(X0) + D (gh0 V0 - gh V)
- * + O(dX^2), unless A0 is A; both sets at once */
-static void stage_solve(const ModelData *m, const SetTables *t, const int *n, double dx, double (*dghv)[N_MAX],
-                        int exact, double (*r)[N_MAX], double (*w)[N_MAX])
-{
-    double res[2][N_MAX], vw[N_MAX], lw[N_MAX];
-    const double *lu[2] = {m->stage_lu[0], m->stage_lu[1]};
-    const int *piv[2] = {m->stage_piv[0], m->stage_piv[1]};
-    double *bw[2] = {w[0], w[1]}, *br[2] = {res[0], res[1]};
-    int i, k;
-    for (k = 0; k < 2; k++) memcpy(w[k], r[k], sizeof(double) * n[k]);
-    lu_solve2(n, lu, piv, bw);
-    if (exact) return;
-    for (k = 0; k < 2; k++) {
-        for (i = 0; i < n[k]; i++) vw[i] = dghv[k][i] * w[k][i];
-        spmv(n[k], &t[k].d_sp, vw, res[k]);
-        if (dx != 0.0) {
-            matvec(n[k], m->stage_dl[k], w[k], lw);
-            for (i = 0; i < n[k]; i++) res[k][i] += dx * lw[i];
-        }
+    double y[K_STRIDE(N_MAX)], y2[K_STRIDE(N_MAX)], lp[P_STRIDE(N_MAX)], e[N_MAX];
+    const double *kt = m->stage_k[k], *pt = m->stage_p[k];
+    int i, kw = PAD8(n + 1), ks = K_STRIDE(n);
+    if (exact) colsum(n, kw, ks, kt, r, y);
+    else {
+        colsum(n, PAD8(n), P_STRIDE(n), pt, r, lp);   /* L'(X0) W0 */
+        colsum(n, kw, ks, kt, r, y);                  /* D W0, W0_01 */
+        /* e = (A0 - A) W0 = dx L'(X0) W0 + D (dghv o W0) */
+        for (i = 0; i < n; i++) e[i] = dx * lp[i] + (dg_m * y[i] + (dg_t - dg_m) * y[n] * d[i]);
+        colsum(n, kw, ks, kt, e, y2);
+        for (i = 0; i <= n; i++) y[i] += y2[i];   /* D W, W_01 */
     }
-    lu_solve2(n, lu, piv, br);
-    for (k = 0; k < 2; k++) for (i = 0; i < n[k]; i++) w[k][i] += res[k][i];
+    for (i = 0; i < n; i++) q[i] = v_m * y[i] + (v_t - v_m) * y[n] * d[i];
 }
 
-/* the stage matrices' LU at these coefficients, L'(X) and gamma h V beside them (FixedStepCore._factorise; THEORY
+/* stage_apply for each set, its sizes constants */
+LANE_CLONES
+static void stage_apply_cos(const ModelData *m, double dx, double dg_m, double dg_t, double v_m, double v_t,
+                            const double *d, int exact, const double *r, double *q)
+{
+    stage_apply(m, 0, N_C, dx, dg_m, dg_t, v_m, v_t, d, exact, r, q);
+}
+
+LANE_CLONES
+static void stage_apply_sin(const ModelData *m, double dx, double dg_m, double dg_t, double v_m, double v_t,
+                            const double *d, int exact, const double *r, double *q)
+{
+    stage_apply(m, 1, N_S, dx, dg_m, dg_t, v_m, v_t, d, exact, r, q);
+}
+
+/* one SDIRK2 step of set k in the W variables (stepper.FixedStepCore.step): M_NH alpha from m->nh into nh_new */
+static void advance_set(const ModelData *m, int k, const SetTables *t, const double *tau, const Flow *f, double h,
+                        double dx, int exact, double *nh_new)
+{
+    static const double gam = GAMMA_SDIRK;
+    double gh = gam * h, dtau[N_MAX], r[N_MAX], q[N_MAX], dg_m, dg_t, v_t;
+    const double *d = m->stage_d01[k];
+    const double *base = m->nh + k * N_C;   /* M_NH alpha */
+    int i, n = t->n;
+    /* v = V_T at (0, 1) (cosine set) and V_m elsewhere; gh0 V0 - gh V the same way */
+    v_t = t->i01 >= 0 ? f->v_t : f->v_m;
+    dg_m = (n > 1 || t->i01 != 0) ? m->stage_ghv[k][t->i01 == 0 ? 1 : 0] - gh * f->v_m : 0.0;
+    dg_t = t->i01 >= 0 ? m->stage_ghv[k][t->i01] - gh * f->v_t : dg_m;
+    spmv(n, &t->d_sp, tau, dtau);
+    for (i = 0; i < n; i++) r[i] = base[i] + gh * dtau[i];
+    (k == 0 ? stage_apply_cos : stage_apply_sin)(m, dx, dg_m, dg_t, f->v_m, v_t, d, exact, r, q);
+    /* M_NH alpha* of stage 1 = D (tau - V W1); the second stage's right-hand side */
+    for (i = 0; i < n; i++) r[i] = base[i] + ((1.0 - gam) * h) * (dtau[i] - q[i]) + gh * dtau[i];
+    (k == 0 ? stage_apply_cos : stage_apply_sin)(m, dx, dg_m, dg_t, f->v_m, v_t, d, exact, r, q);
+    /* M_NH alpha_new = L W2 = r2 - gamma h D V W2 (the stage equation) */
+    for (i = 0; i < n; i++) nh_new[i] = r[i] - gh * q[i];
+}
+
+/* the stage tables (stage_k, stage_p) at these coefficients, and gamma h V beside them (FixedStepCore._factorise; THEORY
  * 2.7, 12); the cosine set's L(X) is left in l_cos for the mean-inflow row of the same step, and with a wake the
  * L(X) formed here serves its adjoint while X stays the same */
 static int factorise(ModelData *m, const Flow *f, double h, const double *key, double *l_cos, char *msg, int len)
 {
-    double L[N_MAX * N_MAX];
-    int k, i, j, info;
+    double L[N_MAX * N_MAX], S[N_MAX * N_MAX], *kt, *pt;
+    int piv[N_MAX], k, i, j, info;
     for (k = 0; k < 2; k++) {
         SetTables t;
-        double *S = m->stage_lu[k], *ghv = m->stage_ghv[k];
+        double *ghv = m->stage_ghv[k];
         int n;
         set_tables(k, &t);
         n = t.n;
@@ -454,13 +544,28 @@ static int factorise(ModelData *m, const Flow *f, double h, const double *key, d
                 int c = t.d_sp.col[j];
                 S[i * n + c] += t.d_sp.val[j] * ghv[c];
             }
-        info = lu_factor(n, S, m->stage_piv[k]);
+        info = lu_factor(n, S, piv);
         if (info) {
             m->stage_valid = 0;
             snprintf(msg, len, "stage matrix of set %d is singular (pivot %d)", k, info);
             return -1;
         }
-        influence(&t, f->x, m->stage_dl[k], 1);
+        /* the right-hand sides by rows, D^T and e_01 in stage_k, L'(X)^T in stage_p, then A^T X = them */
+        influence(&t, f->x, L, 1);   /* L'(X) */
+        kt = m->stage_k[k];
+        pt = m->stage_p[k];
+        memset(kt, 0, sizeof(m->stage_k[k]));
+        memset(pt, 0, sizeof(m->stage_p[k]));
+        for (i = 0; i < n; i++)
+            for (j = t.d_sp.row[i]; j < t.d_sp.row[i + 1]; j++) kt[(size_t)t.d_sp.col[j] * K_STRIDE(n) + i] = t.d_sp.val[j];
+        if (t.i01 >= 0) kt[(size_t)t.i01 * K_STRIDE(n) + n] = 1.0;
+        for (i = 0; i < n; i++)
+            for (j = 0; j < n; j++) pt[(size_t)j * P_STRIDE(n) + i] = L[i * n + j];
+        lu_solve_transposed_rows(n, K_STRIDE(n), K_STRIDE(n), S, piv, kt);
+        lu_solve_transposed_rows(n, P_STRIDE(n), P_STRIDE(n), S, piv, pt);
+        memset(m->stage_d01[k], 0, sizeof(m->stage_d01[k]));   /* column (0, 1) of D */
+        for (i = 0; i < n; i++)
+            for (j = t.d_sp.row[i]; j < t.d_sp.row[i + 1]; j++) if (t.d_sp.col[j] == t.i01) m->stage_d01[k][i] = t.d_sp.val[j];
     }
     if (N_WAKE > 0) { m->l_cache_x = f->x; m->l_cache_valid = 1; }
     memcpy(m->stage_key, key, sizeof(m->stage_key));
@@ -471,13 +576,9 @@ static int factorise(ModelData *m, const Flow *f, double h, const double *key, d
 /* one internal step of length h = Omega dt in rotor time (inflow_core.stepper.FixedStepCore.step) */
 static int core_step(ModelData *m, const double *tau, double mu, double lf, double h, char *msg, int len)
 {
-    double lam_mid, new_lambda;
-    static const double gam = GAMMA_SDIRK;
-    double v[2][N_MAX], ghv[2][N_MAX], dghv[2][N_MAX], base[2][N_MAX], dtau[2][N_MAX], r1[2][N_MAX], w1[2][N_MAX];
-    double f1[2][N_MAX], w2[2][N_MAX], r2[2][N_MAX], vw[N_MAX], lw[N_MAX], next[N_ALL], next_nh[N_ALL], gh, key[4], dx;
+    double lam_mid, new_lambda, next_nh[N_ALL], key[4], dx;
     double l_cos[N_C * N_C];   /* the cosine set's L(X), when this step forms it (a refresh) */
-    int piv[N_MAX], n[2], k, i, j, exact, have_l_cos = 0;
-    SetTables ts[2];
+    int piv[N_MAX], k, i, j, exact, have_l_cos = 0;
     Flow f;
     if (!m->has_prev || m->h_prev <= 0.0) lam_mid = m->lambda_m;
     else lam_mid = m->lambda_m + 0.5 * (h / m->h_prev) * (m->lambda_m - m->lambda_prev);
@@ -486,7 +587,6 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         snprintf(msg, len, "the mass flow overflows (mu = %g, lambda_f = %g)", mu, lf);
         return -1;
     }
-    gh = gam * h;
     key[0] = f.x; key[1] = f.v_t; key[2] = f.v_m; key[3] = h;
     /* refreshed as in FixedStepCore.step: every STAGE_REFRESH steps or on a coefficient move, unless unchanged */
     if (!m->stage_valid || (!same_key(m->stage_key, key) && (m->steps % STAGE_REFRESH == 0 || moved(m->stage_key, key)))) {
@@ -495,31 +595,10 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
     }
     exact = same_key(m->stage_key, key);
     dx = m->stage_key[0] - f.x;
-    for (k = 0; k < 2; k++) {   /* both sets advance together, so that their substitutions interleave */
-        const SetTables *t = &ts[k];
-        set_tables(k, &ts[k]);
-        n[k] = t->n;
-        for (i = 0; i < n[k]; i++) v[k][i] = i == t->i01 ? f.v_t : f.v_m;
-        for (i = 0; i < n[k]; i++) ghv[k][i] = gh * v[k][i];
-        for (i = 0; i < n[k]; i++) dghv[k][i] = m->stage_ghv[k][i] - ghv[k][i];
-        memcpy(base[k], m->nh + k * N_C, sizeof(double) * n[k]);   /* M_NH alpha */
-        spmv(n[k], &t->d_sp, tau + k * N_C, dtau[k]);
-        for (i = 0; i < n[k]; i++) r1[k][i] = base[k][i] + gh * dtau[k][i];
-    }
-    stage_solve(m, ts, n, dx, dghv, exact, r1, w1);
-    for (k = 0; k < 2; k++) {
-        for (i = 0; i < n[k]; i++) vw[i] = v[k][i] * w1[k][i];
-        spmv(n[k], &ts[k].d_sp, vw, f1[k]);
-        for (i = 0; i < n[k]; i++) f1[k][i] = dtau[k][i] - f1[k][i];   /* M_NH alpha* of stage 1 = D (tau - V W1) */
-        for (i = 0; i < n[k]; i++) r2[k][i] = base[k][i] + ((1.0 - gam) * h) * f1[k][i] + gh * dtau[k][i];
-    }
-    stage_solve(m, ts, n, dx, dghv, exact, r2, w2);
-    for (k = 0; k < 2; k++) {
-        /* M_NH alpha_new = L W2 = r2 - gamma h D V W2 (the stage equation; D sparse, no dense product) */
-        for (i = 0; i < n[k]; i++) vw[i] = v[k][i] * w2[k][i];
-        spmv(n[k], &ts[k].d_sp, vw, lw);
-        for (i = 0; i < n[k]; i++) next_nh[k * N_C + i] = r2[k][i] - gh * lw[i];
-        spmv(n[k], &ts[k].mnh_inv_sp, next_nh + k * N_C, next + k * N_C);
+    for (k = 0; k < 2; k++) {   /* one set after the other: each one's tables stay in cache for its two stages */
+        SetTables t;
+        set_tables(k, &t);
+        if (t.n > 0) advance_set(m, k, &t, tau + k * N_C, &f, h, dx, exact, next_nh + k * N_C);
     }
     /* lambda_m = G [L_oo(X)^-1 (M_NH alpha_c)_odd]_(0,1) at the new state's own skew (FiniteStateModel.mean_inflow,
      * FixedStepCore._mean_inflow): the row q = e0^T L_oo^-1 and dq/dX are refreshed every CONSISTENCY_REFRESH
@@ -563,9 +642,8 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         }
         new_lambda = lam;
     }
-    for (i = 0; i < N_ALL; i++) if (!isfinite(next[i])) { snprintf(msg, len, "the step produced non-finite states"); return -1; }
+    for (i = 0; i < N_ALL; i++) if (!isfinite(next_nh[i])) { snprintf(msg, len, "the step produced non-finite states"); return -1; }
     if (!isfinite(new_lambda)) { snprintf(msg, len, "the step produced a non-finite mean inflow"); return -1; }
-    memcpy(m->alpha, next, sizeof(next));
     memcpy(m->nh, next_nh, sizeof(next_nh));
     m->lambda_prev = m->lambda_m;
     m->lambda_m = new_lambda;
@@ -589,14 +667,8 @@ int model_step(ModelData *m, double dt, char *msg, int len)
         return -1;
     }
     if (d.beta != m->beta) {  /* the wind turned: express the states in the new wind frame */
-        int k;
         rotate_states(m->nh, rotated, d.beta - m->beta);   /* M_NH is block diagonal per m: it commutes */
         memcpy(m->nh, rotated, sizeof(rotated));
-        for (k = 0; k < 2; k++) {
-            SetTables t;
-            set_tables(k, &t);
-            if (t.n > 0) spmv(t.n, &t.mnh_inv_sp, m->nh + k * N_C, m->alpha + k * N_C);
-        }
         m->beta = d.beta;
     }
     loads(m, &d, tau);
@@ -621,9 +693,18 @@ double md_weight(const ModelData *m, double x, double y, double eta, double sin_
 }
 
 
+/* the output maps (generate.tables) applied to the hub-frame M_NH alpha: NH w at every output point, then MD w, u
+ * and v at the field probes */
+LANE_CLONES
+static void output_maps(const double *hub_nh, double *lam, double *field)
+{
+    colsum(N_ALL, MAP_NH_W, MAP_NH_W, T_MAP_NH, hub_nh, lam);
+    if (N_FIELD > 0) colsum(N_ALL, MAP_FIELD_W, MAP_FIELD_W, T_MAP_FIELD, hub_nh, field);
+}
+
 void model_outputs(ModelData *m)
 {
-    double hub_nh[N_ALL], lam_scale = m->rotor_speed * m->radius;
+    double hub_nh[N_ALL], lam[MAP_NH_W], field[MAP_FIELD_W], lam_scale = m->rotor_speed * m->radius;
     double sin_chi = sin(m->skew), cb = cos(m->beta), sb = sin(m->beta);
     int i;
     rotate_states(m->nh, hub_nh, -m->beta);     /* M_NH alpha, wind frame -> hub frame (model orientation) */
@@ -633,20 +714,18 @@ void model_outputs(ModelData *m)
     m->lambda_1s = N_S > 0 && I12S >= 0 ? sqrt(7.5) * hub_nh[N_C + I12S] : 0.0;
     if (m->rotation_sense < 0)   /* mirror y */
         for (i = 0; i < N_S; i++) hub_nh[N_C + i] = -hub_nh[N_C + i];
-    /* rows of T_MAP (the field map times M_NH^-1, applied to M_NH alpha: 1e3 times less rounding than through
-     * alpha for (12, 8)): NH w, MD w, u, v (N_OUT each); only the rows an output uses are formed: the disk grid's
-     * MD weight is 0 (eta = 0) and its in-plane rows are not outputs */
-    for (i = 0; i < N_OUT; i++) {
-        double wmd = md_weight(m, T_OUT_X[i], T_OUT_Y[i], T_OUT_ETA[i], sin_chi, cb, sb);
-        double lam = dot4(N_ALL, T_MAP + (size_t)i * N_ALL, hub_nh);
-        if (wmd != 0.0) lam += wmd * (dot4(N_ALL, T_MAP + (size_t)(N_OUT + i) * N_ALL, hub_nh) - lam);
-        if (i < N_GRID) m->disk_w[i] = lam * lam_scale;
-        else {
-            int p = T_PROBE_SLOT[i - N_GRID];
-            m->probe_uvw[3 * p] = dot4(N_ALL, T_MAP + (size_t)(2 * N_OUT + i) * N_ALL, hub_nh) * lam_scale;
-            m->probe_uvw[3 * p + 1] = dot4(N_ALL, T_MAP + (size_t)(3 * N_OUT + i) * N_ALL, hub_nh) * lam_scale;
-            m->probe_uvw[3 * p + 2] = lam * lam_scale;
-        }
+    /* the field maps times M_NH^-1, applied to M_NH alpha (1e3 times less rounding than through alpha for (12, 8)),
+     * stored by state (generate.tables): NH w at every output point; MD w, u and v at the field probes.  The disk
+     * grid is on the disk (eta = 0), where the MD weight is 0 (THEORY 4.5): NH w alone */
+    output_maps(hub_nh, lam, field);
+    for (i = 0; i < N_GRID; i++) m->disk_w[i] = lam[i] * lam_scale;
+    for (i = 0; i < N_FIELD; i++) {
+        int o = N_GRID + i, p = T_PROBE_SLOT[i];
+        double wmd = md_weight(m, T_OUT_X[o], T_OUT_Y[o], T_OUT_ETA[o], sin_chi, cb, sb), w = lam[o];
+        if (wmd != 0.0) w += wmd * (field[i] - w);
+        m->probe_uvw[3 * p] = field[N_FIELD + i] * lam_scale;
+        m->probe_uvw[3 * p + 1] = field[2 * N_FIELD + i] * lam_scale;
+        m->probe_uvw[3 * p + 2] = w * lam_scale;
     }
 #if N_WAKE > 0
     wake_outputs(m, hub_nh, lam_scale);

@@ -12,6 +12,10 @@
 #include "config.h"
 
 #define N_MAX (N_C > N_S ? N_C : N_S)
+#define PAD8(n) (((n) + 7) / 8 * 8)   /* whole blocks of 8 lanes */
+#define PAD32(n) (((n) + 31) / 32 * 32)  /* whole chunks of model.c's SOLVE_CHUNK */
+#define K_STRIDE(n) PAD32((n) + 1)       /* row stride of stage_k for a set of n states */
+#define P_STRIDE(n) PAD32(n)             /* row stride of stage_p */
 
 typedef struct {
     /* inputs (SI, hub frame: x nose, y right, z down the shaft) */
@@ -20,8 +24,7 @@ typedef struct {
     /* parameters */
     double radius, rotation_sense;
     /* states (wind frame of THEORY, model orientation) */
-    double alpha[N_C + N_S];
-    double nh[N_C + N_S];  /* M_NH alpha per set: what a step advances (alpha = M_NH^-1 nh, never back: THEORY 12) */
+    double nh[N_C + N_S];  /* M_NH alpha per set: what a step advances (alpha = M_NH^-1 nh is never needed: THEORY 12) */
     double lambda_m, lambda_prev, h_prev;
     int has_prev;
     double row[N_CO], drow[N_CO], row_x;  /* mean-inflow row e0^T L_oo^-1 and its X-derivative */
@@ -46,11 +49,15 @@ typedef struct {
      * the outputs' X (L is a function of X alone), so a stale cache after a failed doStep is never used wrongly */
     double l_cache_c[N_C * N_C], l_cache_s[(N_S > 0 ? N_S : 1) * (N_S > 0 ? N_S : 1)], l_cache_x;
     int l_cache_valid;
-    /* per set, the LU of the stage matrix L + gamma h D V at the coefficients stage_key = (X, V_T, V_m, h), with
-     * L'(X) and gamma h V there, refreshed every STAGE_REFRESH steps or when they move by more than STAGE_MAX_CHANGE
-     * (inflow_core.stepper): outside MODEL_PREFIX (a failed doStep keeps the newer LU, consistent with its key) */
-    double stage_lu[2][N_MAX * N_MAX], stage_dl[2][N_MAX * N_MAX], stage_ghv[2][N_MAX], stage_key[4];
-    int stage_piv[2][N_MAX], stage_valid;
+    /* per set, products with the inverse of the stage matrix A = L + gamma h D V at the coefficients stage_key =
+     * (X, V_T, V_m, h), refreshed every STAGE_REFRESH steps or when they move by more than STAGE_MAX_CHANGE
+     * (inflow_core.stepper), with gamma h V there (model.c: stage_apply).  Row j of stage_k: K[:, j] with
+     * K = D A^-1, then a[j] with a = A^-T e_01 (at stride K_STRIDE(n)); row j of stage_p: P[:, j] with
+     * P = L'(X) A^-1 (at stride P_STRIDE(n)); the rest zero.  stage_d01: column (0, 1) of D (zero for the sine set).
+     * Outside MODEL_PREFIX (a failed doStep keeps the newer tables, consistent with their key) */
+    double stage_k[2][N_MAX * K_STRIDE(N_MAX)], stage_p[2][N_MAX * P_STRIDE(N_MAX)];
+    double stage_ghv[2][N_MAX], stage_d01[2][N_MAX], stage_key[4];
+    int stage_valid;
 } ModelData;
 
 #define MODEL_PREFIX offsetof(ModelData, hist_x)

@@ -5,6 +5,9 @@
 #include "model.h"
 
 #define N_ALL (N_C + N_S)
+#define N_FIELD (N_OUT - N_GRID)          /* the probes on and above the disk */
+#define MAP_NH_W PAD8(N_OUT)               /* row widths of T_MAP_NH and T_MAP_FIELD (generate.tables) */
+#define MAP_FIELD_W (N_FIELD > 0 ? PAD8(3 * N_FIELD) : 8)
 #define PI 3.14159265358979323846
 
 /* a matrix's exact nonzeros in compressed sparse rows (generate._csr) */
@@ -16,7 +19,7 @@ typedef struct {
 typedef struct {
     int n;
     const double *gamma, *s;
-    Sparse d_sp, mnh_inv_sp;   /* D and M_NH^-1 are 6-10 % filled (the step carries M_NH alpha: no M_NH needed) */
+    Sparse d_sp;   /* D is 6 % filled (the step carries M_NH alpha: neither M_NH nor its inverse is needed) */
     const signed char *p1, *p2, *sign;
     int i01;
 } SetTables;
