@@ -15,7 +15,9 @@ from inflow_core.errors import InflowError
 from .generate import FmuSpec, render_model_description, render_model_description_fmi2, write_sources
 
 MODEL_IDENTIFIER = "rotor_inflow"
-CFLAGS = ["-std=c99", "-O3", "-funroll-loops", "-fPIC", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden"]
+# -ffp-contract=off: no fused multiply-add, so the runtime's AVX-512, AVX2 and baseline kernels give the same bits
+CFLAGS = ["-std=c99", "-O3", "-funroll-loops", "-ffp-contract=off", "-fPIC", "-Wall", "-Wextra", "-Werror",
+          "-fvisibility=hidden"]  # fmt: skip
 RUNTIME = {3: ("model.h", "model_internal.h", "model.c", "wake.c", "fmi3.c"),
            2: ("model.h", "model_internal.h", "model.c", "wake.c", "fmi2.c")}
 HEADERS = {3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),

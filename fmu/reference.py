@@ -18,7 +18,7 @@ from inflow_core.model import FiniteStateModel
 from inflow_core.outputs import FieldMap
 from inflow_core.stepper import FixedStepCore
 
-from .generate import FmuSpec, output_points, probe_slots, tables
+from .generate import FmuSpec, Probe, output_points, probe_slots, tables
 from .wake_tables import (
     WAKE_AZIMUTHS,
     WAKE_DTAN,
@@ -31,6 +31,22 @@ from .wake_tables import (
 
 INPUTS = ("rotor_speed", "air_density", "freestream_x", "freestream_y", "freestream_z", "thrust", "roll_moment",
           "pitch_moment")  # fmt: skip
+
+
+#: the probes the FMU is checked with over the manoeuvre: two above the disk and a wake probe below it, aft (the
+#: horizontal tail's place), which the wake reaches in the manoeuvre's forward flight
+MANOEUVRE_PROBES = (Probe("wing", 1.0, 2.0, -0.5), Probe("tail", -7.0, 0.3, 1.0), Probe("fwd", 5.0, 0.0, -1.0))
+
+
+def manoeuvre(t: float) -> dict[str, float]:
+    """The FMU's inputs at time t [s] of the scripted 20 s manoeuvre the FMU is checked against this oracle on:
+    hover, acceleration to μ = 0.3 with a sideslip oscillation, a thrust step, a descent; rpm ±2 %."""
+    speed = min(max(t - 4.0, 0.0) / 6.0, 1.0) * 0.3 * 33.93 * 6.7056
+    beta = math.radians(10 * math.sin(0.5 * t))
+    return dict(rotor_speed=33.93 * (1 + 0.02 * math.sin(0.3 * t)), air_density=1.2,
+                freestream_x=-speed * math.cos(beta), freestream_y=-speed * math.sin(beta),
+                freestream_z=-6.0 if t > 12 else 0.0, thrust=40000 + (5000 if 10 < t < 12 else 0),
+                roll_moment=2000 * math.sin(t), pitch_moment=-3000 + 1000 * math.cos(0.7 * t))  # fmt: skip
 
 
 def rotate_states(model: FiniteStateModel, alpha_c, alpha_s, delta: float):

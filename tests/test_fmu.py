@@ -14,12 +14,10 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 from fmu_host import instantiate3
 from rotor_inflow_fmu.build import build_fmu
-from rotor_inflow_fmu.generate import VR, VR_PROBE0, FmuSpec, Probe
-from rotor_inflow_fmu.reference import ReferenceFmu
+from rotor_inflow_fmu.generate import VR, VR_PROBE0, FmuSpec
+from rotor_inflow_fmu.reference import MANOEUVRE_PROBES, ReferenceFmu, manoeuvre
 
-# two probes above the disk and a wake probe below it, aft (the horizontal tail's place): in the manoeuvre's
-# forward flight the wake reaches it
-PROBES = (Probe("wing", 1.0, 2.0, -0.5), Probe("tail", -7.0, 0.3, 1.0), Probe("fwd", 5.0, 0.0, -1.0))
+PROBES = MANOEUVRE_PROBES
 OUTS = ["lambda_0", "lambda_1c", "lambda_1s", "mean_inflow", "wake_skew", "mass_flow"]
 
 
@@ -39,16 +37,6 @@ def fmus(tmp_path_factory):
 
 def _slave(path, name="a"):
     return instantiate3(path, name)
-
-
-def manoeuvre(t):
-    """20 s: hover, acceleration to μ = 0.3 with a sideslip oscillation, a thrust step, a descent; rpm ±2 %."""
-    speed = min(max(t - 4.0, 0.0) / 6.0, 1.0) * 0.3 * 33.93 * 6.7056
-    beta = math.radians(10 * math.sin(0.5 * t))
-    return dict(rotor_speed=33.93 * (1 + 0.02 * math.sin(0.3 * t)), air_density=1.2,
-                freestream_x=-speed * math.cos(beta), freestream_y=-speed * math.sin(beta),
-                freestream_z=-6.0 if t > 12 else 0.0, thrust=40000 + (5000 if 10 < t < 12 else 0),
-                roll_moment=2000 * math.sin(t), pitch_moment=-3000 + 1000 * math.cos(0.7 * t))  # fmt: skip
 
 
 def _run_against_reference(spec, path, sense=1.0, duration=20.0, comm=0.02):
@@ -99,11 +87,16 @@ def test_outputs_equal_the_numpy_oracle_over_a_20_s_manoeuvre(fmus, sense):
 
 
 def test_full_truncation_equals_the_oracle_over_the_20_s_manoeuvre(fmus):
-    """(12, 8), the whole manoeuvre: measured 1.0e-12 (at the descent step, t = 12.2 s; 4e-13 elsewhere).  Both
-    sides carry M_NH α and form every output from it (never α = M_NH⁻¹(M_NH α) in the loop, which cond(M_NH) ≈ 4e6
-    turned into 9e-11), so what is left is the different rounding of LAPACK's blocked LU and the C loops in the
-    stage solves, cond(L + γhDV)·ε.  The bound 2e-12 leaves a factor 2 for LAPACK's kernels on another CPU model:
-    the stage solves are the one place their operation order differs by machine."""
+    """(12, 8), the whole manoeuvre, at the points sampled here: measured 1.49e-12 (1.69e-12 at worst over every
+    communication point, at t = 12.1 s; median 4.4e-13).  Both sides carry M_NH α and form every output from it
+    (never α = M_NH⁻¹(M_NH α) in the loop, which cond(M_NH) ≈ 4e6 turned into 9e-11).  What is left is rounding:
+    numpy solves each stage with LAPACK's LU, the C runtime streams products with left-solved tables (K = D A₀⁻¹:
+    the same mathematics, but a product with 2e2-1.4e3 times more magnitude in its terms than in its sum), and the
+    manoeuvre's transients amplify any per-step difference: numpy against itself with half an ulp of random noise
+    on each stage solve differs by 0.6-1.6e-12 at these points and 1.6-1.7e-12 at worst over all of them
+    (``python -m rotor_inflow_fmu.oracle_floor``, seeds 1 and 2).  So 1e-12 is the floor of double precision here,
+    not a margin; the bound 2e-12 sits at the top of that floor (the previous runtime, two LUs rounding alike,
+    measured 0.98e-12 here and 1.94e-12 at worst over all points)."""
     spec, path = fmus["full"]
     assert _run_against_reference(spec, path, duration=20.0) <= 2e-12
 
@@ -379,6 +372,35 @@ def test_c_host_without_python_is_bit_identical_to_fmpy(fmus, tmp_path):
     out = subprocess.run([str(exe), binary, spec.token(), "200", "0.02"], capture_output=True, text=True, check=True)
     host_rows = [[float(v) for v in line.split()] for line in out.stdout.splitlines()]
     assert host_rows == _fmpy_series(path, 200, 0.02)
+
+
+def _manoeuvre_outputs(path, duration=4.0, comm=0.02):
+    """Every output (scalars, disk grid, probes) at each communication point of the manoeuvre's first seconds."""
+    fmu = _slave(path)
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.setFloat64([VR[k] for k in manoeuvre(0.0)], list(manoeuvre(0.0).values()))
+    fmu.exitInitializationMode()
+    rows = []
+    for k in range(int(round(duration / comm))):
+        d = manoeuvre(k * comm)
+        fmu.setFloat64([VR[n] for n in d], list(d.values()))
+        fmu.doStep(k * comm, comm)
+        rows.append(fmu.getFloat64([VR[n] for n in OUTS]) + fmu.getFloat64([VR["disk_inflow"]], 64)
+                    + fmu.getFloat64(list(range(VR_PROBE0, VR_PROBE0 + 3 * len(PROBES)))))  # fmt: skip
+    fmu.terminate()
+    fmu.freeInstance()
+    return rows
+
+
+def test_vector_kernels_give_the_baseline_bits(fmus, tmp_path):
+    """The runtime's kernels are compiled for AVX-512, AVX2 and the x86-64 baseline and chosen at load time; each
+    lane keeps its own sums and nothing is fused (-ffp-contract=off), so the variant this CPU picks equals a build
+    with the baseline alone (ROTOR_INFLOW_NO_CLONES) to the bit, over 4 s of the manoeuvre at (12, 8)."""
+    spec, path = fmus["full"]
+    if SANITIZED_RUN:
+        pytest.skip("the sanitized suite builds its own FMUs with other flags")
+    baseline = build_fmu(spec, tmp_path / "baseline.fmu", extra_cflags=("-DROTOR_INFLOW_NO_CLONES",))
+    assert _manoeuvre_outputs(baseline) == _manoeuvre_outputs(path)
 
 
 def test_sanitizer_build_runs_clean(fmus, tmp_path):

@@ -98,10 +98,10 @@ void spmv(int n, const Sparse *a, const double *x, double *y)
     }
 }
 
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && !defined(ROTOR_INFLOW_NO_CLONES)
 /* the kernels below compiled for AVX-512, AVX2 and the x86-64 baseline, the variant chosen at load time (ifunc).
- * Each lane keeps its own partial sums and no multiply-add is fused (ISO C mode: -ffp-contract=off), so every
- * variant gives the same bits; only the speed differs */
+ * Each lane keeps its own sums and no multiply-add is fused (-ffp-contract=off, build.CFLAGS), so every variant
+ * gives the same bits, only faster (test_fmu: a baseline-only build, ROTOR_INFLOW_NO_CLONES, is bit-identical) */
 #define LANE_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #define LANE_INLINE __attribute__((always_inline)) inline   /* into each clone, compiled for its target */
 #else
