@@ -129,44 +129,55 @@ static LANE_INLINE void colsum(int rows, int width, int stride, const double *re
     for (i = 0; i < width; i++) y[i] = acc[i];
 }
 
-/* solve A^T X = B in place (B: n rows of width entries at the given stride, width a multiple of SOLVE_CHUNK) from
- * the LU of A (P A = L U, lu_factor): A^T = U^T L^T P, so X = P^T L^-T U^-T B (LAPACK dgetrs, trans): whole rows at
- * a time, every column one backward-stable substitution.  The columns are independent: SOLVE_CHUNK of them at a
- * time, so that a row's chunk stays in registers over its whole substitution and n rows of it in the L1 cache */
-#define SOLVE_CHUNK 32
-LANE_CLONES
-static void lu_solve_transposed_rows(int n, int width, int stride, const double *restrict lu,
-                                     const int *restrict piv, double *restrict b)
+/* solve A^T X = B in place (B: n rows of width entries at stride width) from the LU of A (P A = L U, lu_factor):
+ * A^T = U^T L^T P, so X = P^T L^-T U^-T B (LAPACK dgetrs, trans), whole rows at a time: every column is one
+ * backward-stable substitution.  Inlined with constant sizes (stage_tables_cos, _sin): a row then stays in vector
+ * registers over its whole substitution, and the rows it subtracts stream from the L1 cache */
+#define SOLVE_MAX PAD8(N_MAX + 1)
+static LANE_INLINE void lu_solve_transposed_rows(int n, int width, const double *restrict lu,
+                                                 const int *restrict piv, double *restrict b)
 {
-    int i, j, k, c0;
-    for (c0 = 0; c0 < width; c0 += SOLVE_CHUNK) {
-        double *restrict bc = b + c0;
-        for (i = 0; i < n; i++) {   /* U^T Y = B */
-            double acc[SOLVE_CHUNK], d = lu[i * n + i];
-            for (j = 0; j < SOLVE_CHUNK; j++) acc[j] = bc[(size_t)i * stride + j];
-            for (k = 0; k < i; k++) {
-                const double *restrict rk = bc + (size_t)k * stride;
-                double u = lu[k * n + i];
-                for (j = 0; j < SOLVE_CHUNK; j++) acc[j] -= u * rk[j];
-            }
-            for (j = 0; j < SOLVE_CHUNK; j++) bc[(size_t)i * stride + j] = acc[j] / d;
+    int i, j, k;
+    for (i = 0; i < n; i++) {   /* U^T Y = B */
+        double acc[SOLVE_MAX], d = lu[i * n + i];
+        for (j = 0; j < width; j++) acc[j] = b[(size_t)i * width + j];
+        for (k = 0; k < i; k++) {
+            const double *restrict rk = b + (size_t)k * width;
+            double u = lu[k * n + i];
+            for (j = 0; j < width; j++) acc[j] -= u * rk[j];
         }
-        for (i = n - 1; i >= 0; i--) {   /* L^T Y2 = Y (unit diagonal) */
-            double acc[SOLVE_CHUNK];
-            for (j = 0; j < SOLVE_CHUNK; j++) acc[j] = bc[(size_t)i * stride + j];
-            for (k = i + 1; k < n; k++) {
-                const double *restrict rk = bc + (size_t)k * stride;
-                double l = lu[k * n + i];
-                for (j = 0; j < SOLVE_CHUNK; j++) acc[j] -= l * rk[j];
-            }
-            for (j = 0; j < SOLVE_CHUNK; j++) bc[(size_t)i * stride + j] = acc[j];
+        for (j = 0; j < width; j++) b[(size_t)i * width + j] = acc[j] / d;
+    }
+    for (i = n - 1; i >= 0; i--) {   /* L^T Y2 = Y (unit diagonal) */
+        double acc[SOLVE_MAX];
+        for (j = 0; j < width; j++) acc[j] = b[(size_t)i * width + j];
+        for (k = i + 1; k < n; k++) {
+            const double *restrict rk = b + (size_t)k * width;
+            double l = lu[k * n + i];
+            for (j = 0; j < width; j++) acc[j] -= l * rk[j];
         }
+        for (j = 0; j < width; j++) b[(size_t)i * width + j] = acc[j];
     }
     for (k = n - 1; k >= 0; k--)   /* P^T: the row swaps undone in reverse order */
         if (piv[k] != k) {
-            double *ra = b + (size_t)k * stride, *rb = b + (size_t)piv[k] * stride;
+            double *ra = b + (size_t)k * width, *rb = b + (size_t)piv[k] * width;
             for (j = 0; j < width; j++) { double t = ra[j]; ra[j] = rb[j]; rb[j] = t; }
         }
+}
+
+/* stage_k and stage_p of each set from the LU of its stage matrix and the right-hand sides they hold */
+LANE_CLONES
+static void stage_tables_cos(const double *lu, const int *piv, double *kt, double *pt)
+{
+    lu_solve_transposed_rows(N_C, K_STRIDE(N_C), lu, piv, kt);
+    lu_solve_transposed_rows(N_C, P_STRIDE(N_C), lu, piv, pt);
+}
+
+LANE_CLONES
+static void stage_tables_sin(const double *lu, const int *piv, double *kt, double *pt)
+{
+    lu_solve_transposed_rows(N_S, K_STRIDE(N_S), lu, piv, kt);
+    lu_solve_transposed_rows(N_S, P_STRIDE(N_S), lu, piv, pt);
 }
 
 /* LU with partial pivoting, row major, in place; returns 0 or the 1-based index of a zero pivot.
@@ -561,8 +572,7 @@ static int factorise(ModelData *m, const Flow *f, double h, const double *key, d
         if (t.i01 >= 0) kt[(size_t)t.i01 * K_STRIDE(n) + n] = 1.0;
         for (i = 0; i < n; i++)
             for (j = 0; j < n; j++) pt[(size_t)j * P_STRIDE(n) + i] = L[i * n + j];
-        lu_solve_transposed_rows(n, K_STRIDE(n), K_STRIDE(n), S, piv, kt);
-        lu_solve_transposed_rows(n, P_STRIDE(n), P_STRIDE(n), S, piv, pt);
+        (k == 0 ? stage_tables_cos : stage_tables_sin)(S, piv, kt, pt);
         memset(m->stage_d01[k], 0, sizeof(m->stage_d01[k]));   /* column (0, 1) of D */
         for (i = 0; i < n; i++)
             for (j = t.d_sp.row[i]; j < t.d_sp.row[i + 1]; j++) if (t.d_sp.col[j] == t.i01) m->stage_d01[k][i] = t.d_sp.val[j];

@@ -13,9 +13,8 @@
 
 #define N_MAX (N_C > N_S ? N_C : N_S)
 #define PAD8(n) (((n) + 7) / 8 * 8)   /* whole blocks of 8 lanes */
-#define PAD32(n) (((n) + 31) / 32 * 32)  /* whole chunks of model.c's SOLVE_CHUNK */
-#define K_STRIDE(n) PAD32((n) + 1)       /* row stride of stage_k for a set of n states */
-#define P_STRIDE(n) PAD32(n)             /* row stride of stage_p */
+#define K_STRIDE(n) PAD8((n) + 1)        /* row stride of stage_k for a set of n states */
+#define P_STRIDE(n) PAD8(n)              /* row stride of stage_p */
 
 typedef struct {
     /* inputs (SI, hub frame: x nose, y right, z down the shaft) */
