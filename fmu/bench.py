@@ -118,18 +118,19 @@ def run_bench(quick: bool = False) -> dict:
 
 
 def flops_per_step(model, n_grid: int, n_field_probes: int) -> float:
-    """Floating-point operations of one C step between factorisations (``runtime/model.c``; the median step),
-    counted from the shapes and the tables' nonzeros.  Per set of n states: four triangular-solve pairs (4·2n²), two
-    products with L'(X₀) (2·2n²), five with D and one with M_NH⁻¹ (2 nnz each); the mean-inflow row every
-    CONSISTENCY_REFRESH steps (L(X), an LU of the n_odd block and two solves, amortised); outputs: one map row
-    (2 n_all) per grid point and four per field probe.  A refresh step (one in STAGE_REFRESH at most) adds per set
-    L(X) and L'(X) (2·2n²), the stage matrix (2 nnz D) and its LU (2n³/3)."""
+    """Floating-point operations of one C step between refreshes (``runtime/model.c``; the median step), counted
+    from the shapes and the tables' nonzeros.  Per set of n states and stage: the products with P (2n²) and with
+    [K; a] twice (2·2n(n+1)), a few vector operations (≈ 12n); per set one product with D (2 nnz); the mean-inflow
+    row every CONSISTENCY_REFRESH steps (L(X), an LU of the n_odd block and two solves, amortised); outputs: the NH
+    map at every output point and three more maps per field probe (2 n_all each).  A refresh step (one in
+    STAGE_REFRESH at most) adds per set L(X) and L'(X), the LU (2n³/3) and the tables' transposed solves
+    (2n²(2n + 1))."""
     from inflow_core.stepper import CONSISTENCY_REFRESH
 
     total = 0.0
     for s in model.sets:
-        n, nnz_d, nnz_mi = s.size, np.count_nonzero(s.D), np.count_nonzero(s.M_NH_inv)
-        total += 8 * n * n + 4 * n * n + 5 * 2 * nnz_d + 2 * nnz_mi
+        n, nnz_d = s.size, np.count_nonzero(s.D)
+        total += 2 * (2 * n * n + 4 * n * (n + 1) + 12 * n) + 2 * nnz_d
     k, nc = model.cos.n_odd, model.cos.size
     total += (2 * nc * nc + 2 * k**3 / 3 + 2 * 2 * k * k + 2 * k * nc) / CONSISTENCY_REFRESH
     n_all = model.cos.size + model.sin.size
