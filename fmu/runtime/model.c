@@ -294,12 +294,11 @@ static void loads(const ModelData *m, const Nondim *d, double *tau)
     for (i = 0; i < N_ALL; i++) tau[i] += wind[i];
 }
 
-/* rotate harmonic pairs: the same field seen from an azimuth origin moved by delta (psi' = psi + delta) */
-void rotate_states(const double *in, double *out, double delta)
+/* rotate harmonic pairs by cos and sin of m delta per harmonic m: the same field seen from an azimuth origin moved
+ * by delta (psi' = psi + delta) */
+static void rotate_states_by(const double *in, double *out, const double *cm, const double *sm)
 {
-    double cm[M_MAX + 1], sm[M_MAX + 1];   /* cos, sin of m delta per harmonic m, formed once per m */
-    int i, m;
-    for (m = 0; m <= M_MAX; m++) { cm[m] = cos(m * delta); sm[m] = sin(m * delta); }
+    int i;
     memcpy(out, in, sizeof(double) * N_ALL);
     for (i = 0; i < N_C; i++) {
         int j = T_PAIR_C[i];
@@ -309,6 +308,19 @@ void rotate_states(const double *in, double *out, double delta)
             out[N_C + j] = a * s + b * c;
         }
     }
+}
+
+static void harmonic_trig(double delta, double *cm, double *sm)
+{
+    int m;
+    for (m = 0; m <= M_MAX; m++) { cm[m] = cos(m * delta); sm[m] = sin(m * delta); }
+}
+
+void rotate_states(const double *in, double *out, double delta)
+{
+    double cm[M_MAX + 1], sm[M_MAX + 1];   /* formed once per harmonic */
+    harmonic_trig(delta, cm, sm);
+    rotate_states_by(in, out, cm, sm);
 }
 
 /* ---------------------------------------------------------------------------------------------------------- */
@@ -416,6 +428,7 @@ void model_reset(ModelData *m)
     m->hist_count = 0;
     m->l_cache_valid = 0;
     m->stage_valid = 0;
+    m->out_trig_valid = 0;
     memset(m->tau_hub, 0, sizeof(m->tau_hub));
 }
 
@@ -684,8 +697,10 @@ int model_step(ModelData *m, double dt, char *msg, int len)
     loads(m, &d, tau);
     m->mu = d.mu; m->lambda_f = d.lambda_f;
     if (core_step(m, tau, d.mu, d.lambda_f, m->rotor_speed * dt, msg, len)) return -1;
-    rotate_states(tau, m->tau_hub, -m->beta);
-    if (N_WAKE > 0 && m->steps % WAKE_SAMPLE_STEPS == 0) wake_push(m);
+    if (N_WAKE > 0) {   /* the loads in hub axes: the wake's adjoint terms */
+        rotate_states(tau, m->tau_hub, -m->beta);
+        if (m->steps % WAKE_SAMPLE_STEPS == 0) wake_push(m);
+    }
     return 0;
 }
 
@@ -717,7 +732,12 @@ void model_outputs(ModelData *m)
     double hub_nh[N_ALL], lam[MAP_NH_W], field[MAP_FIELD_W], lam_scale = m->rotor_speed * m->radius;
     double sin_chi = sin(m->skew), cb = cos(m->beta), sb = sin(m->beta);
     int i;
-    rotate_states(m->nh, hub_nh, -m->beta);     /* M_NH alpha, wind frame -> hub frame (model orientation) */
+    if (!m->out_trig_valid || m->out_trig_beta != m->beta) {   /* cos, sin of -m beta: the wind turns rarely */
+        harmonic_trig(-m->beta, m->out_cm, m->out_sm);
+        m->out_trig_beta = m->beta;
+        m->out_trig_valid = 1;
+    }
+    rotate_states_by(m->nh, hub_nh, m->out_cm, m->out_sm);   /* M_NH alpha, wind frame -> hub frame (model orientation) */
     /* Pitt-Peters coefficients in the rotor's own azimuth, hub-fixed (Model.pitt_peters_inflow): M_NH alpha */
     m->lambda_0 = sqrt(3.0) * hub_nh[I01];
     m->lambda_1c = I12C >= 0 ? sqrt(7.5) * hub_nh[I12C] : 0.0;

@@ -57,6 +57,9 @@ typedef struct {
     double stage_k[2][N_MAX * K_STRIDE(N_MAX)], stage_p[2][N_MAX * P_STRIDE(N_MAX)];
     double stage_ghv[2][N_MAX], stage_d01[2][N_MAX], stage_key[4];
     int stage_valid;
+    /* cos and sin of -m beta for the outputs' rotation to the hub, at beta = out_trig_beta (a cache) */
+    double out_cm[M_MAX + 1], out_sm[M_MAX + 1], out_trig_beta;
+    int out_trig_valid;
 } ModelData;
 
 #define MODEL_PREFIX offsetof(ModelData, hist_x)
