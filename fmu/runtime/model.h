@@ -1,7 +1,7 @@
 /* rotor-inflow FMU: the finite-state inflow model in C (no FMI here; the FMI glue is in fmi2.c / fmi3.c).
  *
  * The same equations and scheme as the numpy core (inflow_core.model, stepper, outputs; THEORY 2.6, 4.4, 12):
- * NH states per set, SDIRK2 in W = L^-1 M_NH alpha with the stage LUs reused and refined between refreshes,
+ * NH states per set, SDIRK2 in W = L^-1 M_NH alpha with the stage tables reused and refined between refreshes,
  * midpoint-extrapolated mean inflow on the odd projection.
  * Sizes and tables come from the generated config.h and model_data.c.  All state lives in ModelInstance. */
 #ifndef ROTOR_INFLOW_MODEL_H
