@@ -129,6 +129,12 @@ static LANE_INLINE void colsum(int rows, int width, int stride, const double *re
     for (i = 0; i < width; i++) y[i] = acc[i];
 }
 
+/* colsum with sizes known only at run time (the LU path: two steps in STAGE_REFRESH at most) */
+static void colsum_rt(int rows, int width, int stride, const double *z, const double *x, double *y)
+{
+    colsum(rows, width, stride, z, x, y);
+}
+
 /* solve A^T X = B in place (B: n rows of width entries at stride width) from the LU of A (P A = L U, lu_factor):
  * A^T = U^T L^T P, so X = P^T L^-T U^-T B (LAPACK dgetrs, trans), whole rows at a time: every column is one
  * backward-stable substitution.  Inlined with constant sizes (stage_tables_cos, _sin): a row then stays in vector
@@ -240,6 +246,16 @@ static int lu_factor(int n, double *a, int *piv)
         }
     }
     return 0;
+}
+
+/* solve A x = b in place from the LU of A (P A = L U, row major): the stage solves of a set whose tables are not
+ * made yet (stage_pending), as numpy solves every stage */
+static void lu_solve(int n, const double *lu, const int *piv, double *b)
+{
+    int i;
+    for (i = 0; i < n; i++) if (piv[i] != i) { double t = b[i]; b[i] = b[piv[i]]; b[piv[i]] = t; }
+    for (i = 0; i < n; i++) b[i] -= dot4(i, lu + (size_t)i * n, b);   /* L y = P b, unit diagonal */
+    for (i = n - 1; i >= 0; i--) b[i] = (b[i] - dot4(n - 1 - i, lu + (size_t)i * n + i + 1, b + i + 1)) / lu[(size_t)i * n + i];
 }
 
 /* solve A^T y = b from the LU of A */
@@ -428,6 +444,7 @@ void model_reset(ModelData *m)
     m->hist_count = 0;
     m->l_cache_valid = 0;
     m->stage_valid = 0;
+    m->stage_pending[0] = m->stage_pending[1] = 0;
     m->out_trig_valid = 0;
     memset(m->tau_hub, 0, sizeof(m->tau_hub));
 }
@@ -479,6 +496,36 @@ static int moved(const double *key0, const double *key)
     return 0;
 }
 
+/* stage_apply through the LU of A0 (stage_lu), while the set's tables are pending: W0 = A0^-1 r by substitution,
+ * W = W0 + A0^-1 e with e = dx L'(X0) W0 + D (dghv o W0), q = D (v o W).  stage_p holds L'(X0)^T by rows until its
+ * solve (the right-hand side it is made from), so L'(X0) W0 is the same column sum as P r */
+static void stage_apply_lu(const ModelData *m, int k, int n, double dx, double dg_m, double dg_t, double v_m,
+                           double v_t, const double *d, int exact, const double *r, double *q)
+{
+    double w[P_STRIDE(N_MAX)], e[N_MAX], lp[P_STRIDE(N_MAX)];
+    int i, i01;
+    SetTables t;
+    set_tables(k, &t);
+    i01 = t.i01;
+    for (i = 0; i < n; i++) w[i] = r[i];
+    for (i = n; i < P_STRIDE(N_MAX); i++) w[i] = 0.0;
+    lu_solve(n, m->stage_lu[k], m->stage_piv[k], w);
+    if (!exact) {
+        double dw[N_MAX];
+        for (i = 0; i < n; i++) dw[i] = (i == i01 ? dg_t : dg_m) * w[i];
+        spmv(n, &t.d_sp, dw, e);
+        if (dx != 0.0) {
+            colsum_rt(n, PAD8(n), P_STRIDE(n), m->stage_p[k], w, lp);
+            for (i = 0; i < n; i++) e[i] += dx * lp[i];
+        }
+        lu_solve(n, m->stage_lu[k], m->stage_piv[k], e);
+        for (i = 0; i < n; i++) w[i] += e[i];
+    }
+    for (i = 0; i < n; i++) e[i] = (i == i01 ? v_t : v_m) * w[i];
+    spmv(n, &t.d_sp, e, q);
+    (void)d;
+}
+
 /* q = D (v o W) for set k, where A W = r, A = L(X) + D gamma h V (stepper._stage_solve and the products after
  * it), from the tables of A0 at (X0, V0, h0): W0 = A0^-1 r, then one refinement step W = W0 + A0^-1 (A0 - A) W0 with
  * A0 - A = (X0 - X) L'(X0) + D (gh0 V0 - gh V) + O(dX^2), unless A0 is A.
@@ -493,6 +540,10 @@ static LANE_INLINE void stage_apply(const ModelData *m, int k, int n, double dx,
     double y[K_STRIDE(N_MAX)], y2[K_STRIDE(N_MAX)], lp[P_STRIDE(N_MAX)], e[N_MAX];
     const double *kt = m->stage_k[k], *pt = m->stage_p[k];
     int i, kw = PAD8(n + 1), ks = K_STRIDE(n);
+    if (m->stage_pending[k]) {   /* the tables are not made yet: through the LU, as numpy does */
+        stage_apply_lu(m, k, n, dx, dg_m, dg_t, v_m, v_t, d, exact, r, q);
+        return;
+    }
     if (exact) colsum(n, kw, ks, kt, r, y);
     else {
         colsum(n, PAD8(n), P_STRIDE(n), pt, r, lp);   /* L'(X0) W0 */
@@ -550,6 +601,7 @@ static int factorise(ModelData *m, const Flow *f, double h, const double *key, d
 {
     double L[N_MAX * N_MAX], S[N_MAX * N_MAX], *kt, *pt;
     int piv[N_MAX], k, i, j, info;
+    m->stage_pending[0] = m->stage_pending[1] = 0;
     for (k = 0; k < 2; k++) {
         SetTables t;
         double *ghv = m->stage_ghv[k];
@@ -585,7 +637,9 @@ static int factorise(ModelData *m, const Flow *f, double h, const double *key, d
         if (t.i01 >= 0) kt[(size_t)t.i01 * K_STRIDE(n) + n] = 1.0;
         for (i = 0; i < n; i++)
             for (j = 0; j < n; j++) pt[(size_t)j * P_STRIDE(n) + i] = L[i * n + j];
-        (k == 0 ? stage_tables_cos : stage_tables_sin)(S, piv, kt, pt);
+        memcpy(m->stage_lu[k], S, sizeof(double) * n * n);
+        memcpy(m->stage_piv[k], piv, sizeof(int) * n);
+        m->stage_pending[k] = 1;   /* the tables' solves: on the next steps (make_pending_tables) */
         memset(m->stage_d01[k], 0, sizeof(m->stage_d01[k]));   /* column (0, 1) of D */
         for (i = 0; i < n; i++)
             for (j = t.d_sp.row[i]; j < t.d_sp.row[i + 1]; j++) if (t.d_sp.col[j] == t.i01) m->stage_d01[k][i] = t.d_sp.val[j];
@@ -594,6 +648,16 @@ static int factorise(ModelData *m, const Flow *f, double h, const double *key, d
     memcpy(m->stage_key, key, sizeof(m->stage_key));
     m->stage_valid = 1;
     return 0;
+}
+
+/* the tables of the first set still pending (factorise leaves their right-hand sides in place): one set per step,
+ * so that no step carries a whole refresh (the LU, then both sets' transposed solves) */
+static void make_pending_tables(ModelData *m)
+{
+    int k = m->stage_pending[0] ? 0 : 1;
+    if (!m->stage_pending[k]) return;
+    (k == 0 ? stage_tables_cos : stage_tables_sin)(m->stage_lu[k], m->stage_piv[k], m->stage_k[k], m->stage_p[k]);
+    m->stage_pending[k] = 0;
 }
 
 /* one internal step of length h = Omega dt in rotor time (inflow_core.stepper.FixedStepCore.step) */
@@ -615,7 +679,7 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
     if (!m->stage_valid || (!same_key(m->stage_key, key) && (m->steps % STAGE_REFRESH == 0 || moved(m->stage_key, key)))) {
         if (factorise(m, &f, h, key, l_cos, msg, len)) return -1;
         have_l_cos = 1;
-    }
+    } else make_pending_tables(m);
     exact = same_key(m->stage_key, key);
     dx = m->stage_key[0] - f.x;
     for (k = 0; k < 2; k++) {   /* one set after the other: each one's tables stay in cache for its two stages */

@@ -57,6 +57,11 @@ typedef struct {
     double stage_k[2][N_MAX * K_STRIDE(N_MAX)], stage_p[2][N_MAX * P_STRIDE(N_MAX)];
     double stage_ghv[2][N_MAX], stage_d01[2][N_MAX], stage_key[4];
     int stage_valid;
+    /* the LU of each set's stage matrix (row major), and whether its tables are still to be solved: a refresh
+     * factorises and leaves the tables' right-hand sides in stage_k and stage_p; the next steps solve them, one set
+     * each, and solve that set's stages through the LU meanwhile (model.c: make_pending_tables) */
+    double stage_lu[2][N_MAX * N_MAX];
+    int stage_piv[2][N_MAX], stage_pending[2];
     /* cos and sin of -m beta for the outputs' rotation to the hub, at beta = out_trig_beta (a cache) */
     double out_cm[M_MAX + 1], out_sm[M_MAX + 1], out_trig_beta;
     int out_trig_valid;
