@@ -24,11 +24,28 @@ typedef struct {
     int i01;
 } SetTables;
 
+/* the mass flow and skew of a step (THEORY 2.6, 7.1-7.2): V_T, V_m, chi and X = tan(chi/2), floor uses */
+typedef struct { double v_t, v_m, skew, x; int clamped; } Flow;
+
 void set_tables(int k, SetTables *t);
 void influence(const SetTables *t, double x, double *L, int derivative);
 void matvec(int n, const double *a, const double *x, double *y);
 /* y = A x for a sparse A of n rows; x and y must not overlap */
 void spmv(int n, const Sparse *a, const double *x, double *y);
+/* linalg.c: the dot product with four partial sums; LU with partial pivoting (0 or the 1-based zero pivot) and
+ * its solves; the column sums of linalg.h with sizes known only at run time */
+double dot4(int n, const double *a, const double *x);
+int lu_factor(int n, double *a, int *piv);
+void lu_solve(int n, const double *lu, const int *piv, double *b);
+void lu_solve_transposed(int n, const double *lu, const int *piv, double *b);
+void colsum_rt(int rows, int width, int stride, const double *z, const double *x, double *y);
+
+/* stage.c: the stage tables at a refresh (factorise), the pending tables' solves (make_pending_tables), and one
+ * SDIRK2 step of set k (advance_set) */
+int factorise(ModelData *m, const Flow *f, double h, const double *key, double *l_cos, char *msg, int len);
+void make_pending_tables(ModelData *m);
+void advance_set(const ModelData *m, int k, const SetTables *t, const double *tau, const Flow *f, double h,
+                 double dx, int exact, double *nh_new);
 /* the same field seen from an azimuth origin moved by delta (psi' = psi + delta) */
 void rotate_states(const double *in, double *out, double delta);
 /* the MD weight of the blend at a hub point (x, y) with spheroidal eta (THEORY 4.5); cb, sb: cos and sin of the
