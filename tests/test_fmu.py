@@ -87,8 +87,8 @@ def test_outputs_equal_the_numpy_oracle_over_a_20_s_manoeuvre(fmus, sense):
 
 
 def test_full_truncation_equals_the_oracle_over_the_20_s_manoeuvre(fmus):
-    """(12, 8), the whole manoeuvre, at the points sampled here: measured 1.19e-12 (1.75e-12 at worst over every
-    communication point, at t = 6.34 s; median 4.0e-13).  Both sides carry M_NH α and form every output from it
+    """(12, 8), the whole manoeuvre, at the points sampled here: measured 1.27e-12 (1.60e-12 at worst over every
+    communication point, at t = 6.76 s; median 4.0e-13).  Both sides carry M_NH α and form every output from it
     (never α = M_NH⁻¹(M_NH α) in the loop, which cond(M_NH) ≈ 4e6 turned into 9e-11).  What is left is rounding:
     numpy solves each stage with LAPACK's LU, the C runtime streams products with left-solved tables (K = D A₀⁻¹:
     the same mathematics, but a product with 2e2-1.4e3 times more magnitude in its terms than in its sum), and the

@@ -50,12 +50,12 @@ typedef struct {
     int l_cache_valid;
     /* per set, products with the inverse of the stage matrix A = L + gamma h D V at the coefficients stage_key =
      * (X, V_T, V_m, h), refreshed every STAGE_REFRESH steps or when they move by more than STAGE_MAX_CHANGE
-     * (inflow_core.stepper), with gamma h V there (model.c: stage_apply).  Row j of stage_k: K[:, j] with
+     * (inflow_core.stepper) (stage.c: stage_apply).  Row j of stage_k: K[:, j] with
      * K = D A^-1, then a[j] with a = A^-T e_01 (at stride K_STRIDE(n)); row j of stage_p: P[:, j] with
      * P = L'(X) A^-1 (at stride P_STRIDE(n)); the rest zero.  stage_d01: column (0, 1) of D (zero for the sine set).
      * Outside MODEL_PREFIX (a failed doStep keeps the newer tables, consistent with their key) */
     double stage_k[2][N_MAX * K_STRIDE(N_MAX)], stage_p[2][N_MAX * P_STRIDE(N_MAX)];
-    double stage_ghv[2][N_MAX], stage_d01[2][N_MAX], stage_key[4];
+    double stage_d01[2][N_MAX], stage_key[4];
     int stage_valid;
     /* the LU of each set's stage matrix (row major), and whether its tables are still to be solved: a refresh
      * factorises and leaves the tables' right-hand sides in stage_k and stage_p; the next steps solve them, one set

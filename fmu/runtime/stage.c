@@ -20,61 +20,50 @@ static void stage_tables_sin(const double *lu, const int *piv, double *kt, doubl
     lu_solve_transposed_rows(N_S, P_STRIDE(N_S), lu, piv, pt);
 }
 
-/* stage_apply through the LU of A0 (stage_lu), while the set's tables are pending: W0 = A0^-1 r by substitution,
- * W = W0 + A0^-1 e with e = dx L'(X0) W0 + D (dghv o W0), q = D (v o W).  stage_p holds L'(X0)^T by rows until its
- * solve (the right-hand side it is made from), so L'(X0) W0 is the same column sum as P r */
-static void stage_apply_lu(const ModelData *m, int k, int n, double dx, double dg_m, double dg_t, double v_m,
-                           double v_t, const double *d, int exact, const double *r, double *q)
+/* [D W, W_01] of A0 W = x (y[0..n), y[n]) through the LU of A0, while the set's tables are pending: what a pass
+ * over stage_k gives once they are made; W itself in w (PAD8(n) entries, zero past n) */
+static void lu_products(const ModelData *m, int k, int n, const double *x, double *y, double *w)
 {
-    double w[P_STRIDE(N_MAX)], e[N_MAX], lp[P_STRIDE(N_MAX)];
-    int i, i01;
+    int i;
     SetTables t;
     set_tables(k, &t);
-    i01 = t.i01;
-    for (i = 0; i < n; i++) w[i] = r[i];
-    for (i = n; i < P_STRIDE(N_MAX); i++) w[i] = 0.0;
+    memcpy(w, x, sizeof(double) * (size_t)n);
+    for (i = n; i < PAD8(n); i++) w[i] = 0.0;
     lu_solve(n, m->stage_lu[k], m->stage_piv[k], w);
-    if (!exact) {
-        double dw[N_MAX];
-        for (i = 0; i < n; i++) dw[i] = (i == i01 ? dg_t : dg_m) * w[i];
-        spmv(n, &t.d_sp, dw, e);
-        if (dx != 0.0) {
-            colsum_rt(n, PAD8(n), P_STRIDE(n), m->stage_p[k], w, lp);
-            for (i = 0; i < n; i++) e[i] += dx * lp[i];
-        }
-        lu_solve(n, m->stage_lu[k], m->stage_piv[k], e);
-        for (i = 0; i < n; i++) w[i] += e[i];
-    }
-    for (i = 0; i < n; i++) e[i] = (i == i01 ? v_t : v_m) * w[i];
-    spmv(n, &t.d_sp, e, q);
-    (void)d;
+    spmv(n, &t.d_sp, w, y);
+    y[n] = t.i01 >= 0 ? w[t.i01] : 0.0;
 }
 
 /* q = D (v o W) for set k, where A W = r, A = L(X) + D gamma h V (stepper._stage_solve and the products after
- * it), from the tables of A0 at (X0, V0, h0): W0 = A0^-1 r, then one refinement step W = W0 + A0^-1 (A0 - A) W0 with
+ * it), from A0 at (X0, V0, h0): W0 = A0^-1 r, then one refinement step W = W0 + A0^-1 (A0 - A) W0 with
  * A0 - A = (X0 - X) L'(X0) + D (gh0 V0 - gh V) + O(dX^2), unless A0 is A.
- * The step needs W only through D W and W_01 (v and gamma h V take one value at (0, 1) and another elsewhere), so W
- * itself is never formed: D W0 = K r and W0_01 = a.r come from a pass over stage_k, L'(X0) W0 = P r from one over
- * stage_p, and the refinement adds K e and a.e (P first: stage_k is then still in the L1 cache for both of its).  K, a and P are left solves with A0 (each row backward stable), so D W is as
- * accurate as through an LU solve; an explicit A0^-1 would lose cond(A0) ~ 1e7 on it.
+ * The step needs W only through D W and W_01 (v and gamma h V take one value at (0, 1) and another elsewhere:
+ * D (c o W) = c_m D W + (c_t - c_m) W_01 d), so W itself is never formed: D W0 = K r and W0_01 = a.r come from a
+ * pass over stage_k, L'(X0) W0 = P r from one over stage_p, and the refinement adds K e and a.e (P first: the
+ * sine set's stage_k is then still in the L1 cache for both of its).  K, a and P are left solves with A0 (each
+ * row backward stable), so D W is as accurate as through an LU solve; an explicit A0^-1 would lose cond(A0) ~ 1e7
+ * on it.  While the tables are pending, the same products come through the LU (lu_products), and L'(X0) W0 from
+ * stage_p, which holds L'(X0)^T by rows until its solve (it is the right-hand side P is made from).
  * dg_m, dg_t: gh0 V0 - gh V off and at (0, 1); d: column (0, 1) of D (zero for the sine set) */
 static LANE_INLINE void stage_apply(const ModelData *m, int k, int n, double dx, double dg_m, double dg_t,
                                     double v_m, double v_t, const double *d, int exact, const double *r, double *q)
 {
-    double y[K_STRIDE(N_MAX)], y2[K_STRIDE(N_MAX)], lp[P_STRIDE(N_MAX)], e[N_MAX];
+    double y[K_STRIDE(N_MAX)], y2[K_STRIDE(N_MAX)], lp[P_STRIDE(N_MAX)], e[N_MAX], w[P_STRIDE(N_MAX)];
     const double *kt = m->stage_k[k], *pt = m->stage_p[k];
-    int i, kw = PAD8(n + 1), ks = K_STRIDE(n);
-    if (m->stage_pending[k]) {   /* the tables are not made yet: through the LU, as numpy does */
-        stage_apply_lu(m, k, n, dx, dg_m, dg_t, v_m, v_t, d, exact, r, q);
-        return;
+    int i, kw = PAD8(n + 1), ks = K_STRIDE(n), pending = m->stage_pending[k], need_lp = !exact && dx != 0.0;
+    if (pending) {
+        lu_products(m, k, n, r, y, w);   /* D W0, W0_01 */
+        if (need_lp) colsum_rt(n, PAD8(n), P_STRIDE(n), pt, w, lp);   /* L'(X0) W0 */
+    } else {
+        if (need_lp) colsum(n, PAD8(n), P_STRIDE(n), pt, r, lp);   /* L'(X0) W0 = P r */
+        colsum(n, kw, ks, kt, r, y);   /* D W0, W0_01 */
     }
-    if (exact) colsum(n, kw, ks, kt, r, y);
-    else {
-        colsum(n, PAD8(n), P_STRIDE(n), pt, r, lp);   /* L'(X0) W0 */
-        colsum(n, kw, ks, kt, r, y);                  /* D W0, W0_01 */
+    if (!need_lp) for (i = 0; i < n; i++) lp[i] = 0.0;
+    if (!exact) {
         /* e = (A0 - A) W0 = dx L'(X0) W0 + D (dghv o W0) */
         for (i = 0; i < n; i++) e[i] = dx * lp[i] + (dg_m * y[i] + (dg_t - dg_m) * y[n] * d[i]);
-        colsum(n, kw, ks, kt, e, y2);
+        if (pending) lu_products(m, k, n, e, y2, w);
+        else colsum(n, kw, ks, kt, e, y2);
         for (i = 0; i <= n; i++) y[i] += y2[i];   /* D W, W_01 */
     }
     for (i = 0; i < n; i++) q[i] = v_m * y[i] + (v_t - v_m) * y[n] * d[i];
@@ -100,14 +89,14 @@ void advance_set(const ModelData *m, int k, const SetTables *t, const double *ta
                         double dx, int exact, double *nh_new)
 {
     static const double gam = GAMMA_SDIRK;
-    double gh = gam * h, dtau[N_MAX], r[N_MAX], q[N_MAX], dg_m, dg_t, v_t;
+    double gh = gam * h, gh0 = gam * m->stage_key[3], dtau[N_MAX], r[N_MAX], q[N_MAX], dg_m, dg_t, v_t;
     const double *d = m->stage_d01[k];
     const double *base = m->nh + k * N_C;   /* M_NH alpha */
     int i, n = t->n;
-    /* v = V_T at (0, 1) (cosine set) and V_m elsewhere; gh0 V0 - gh V the same way */
+    /* v = V_T at (0, 1) (cosine set) and V_m elsewhere; gh0 V0 - gh V the same way (stage_key = X0, V_T0, V_m0, h0) */
     v_t = t->i01 >= 0 ? f->v_t : f->v_m;
-    dg_m = (n > 1 || t->i01 != 0) ? m->stage_ghv[k][t->i01 == 0 ? 1 : 0] - gh * f->v_m : 0.0;
-    dg_t = t->i01 >= 0 ? m->stage_ghv[k][t->i01] - gh * f->v_t : dg_m;
+    dg_m = gh0 * m->stage_key[2] - gh * f->v_m;
+    dg_t = t->i01 >= 0 ? gh0 * m->stage_key[1] - gh * f->v_t : dg_m;
     spmv(n, &t->d_sp, tau, dtau);
     for (i = 0; i < n; i++) r[i] = base[i] + gh * dtau[i];
     (k == 0 ? stage_apply_cos : stage_apply_sin)(m, dx, dg_m, dg_t, f->v_m, v_t, d, exact, r, q);
@@ -118,8 +107,8 @@ void advance_set(const ModelData *m, int k, const SetTables *t, const double *ta
     for (i = 0; i < n; i++) nh_new[i] = r[i] - gh * q[i];
 }
 
-/* the stage tables (stage_k, stage_p) at these coefficients, and gamma h V beside them (FixedStepCore._factorise; THEORY
- * 2.7, 12); the cosine set's L(X) is left in l_cos for the mean-inflow row of the same step, and with a wake the
+/* the stage matrices' LUs at these coefficients and the right-hand sides of their tables (FixedStepCore._factorise;
+ * THEORY 2.7, 12); the cosine set's L(X) is left in l_cos for the mean-inflow row of the same step, and with a wake the
  * L(X) formed here serves its adjoint while X stays the same */
 int factorise(ModelData *m, const Flow *f, double h, const double *key, double *l_cos, char *msg, int len)
 {
@@ -128,7 +117,7 @@ int factorise(ModelData *m, const Flow *f, double h, const double *key, double *
     m->stage_pending[0] = m->stage_pending[1] = 0;
     for (k = 0; k < 2; k++) {
         SetTables t;
-        double *ghv = m->stage_ghv[k];
+        double ghv[N_MAX];
         int n;
         set_tables(k, &t);
         n = t.n;
