@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     from .bench import run
 
     parser = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="short run (under a minute)")
+    parser.add_argument("--quick", action="store_true", help="short run (under a minute), without the rotor FMU")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     parser.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
     parser.add_argument("--doc", type=Path, default=Path("docs/performance.md"),

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 import tempfile
@@ -227,11 +228,13 @@ def full(quick: bool = False, fmu_cache: Path = Path("build") / "fmu") -> dict:
     from inflow_core.model import FiniteStateModel
 
     figures = {"machine": None}
+    load_start = os.getloadavg()[0]  # the machine is shared: the run's figures move with it
     core = core_bench(quick)
     figures["machine"] = core.pop("machine")
     figures.update(core)
     figures.update(run_bench(quick))
-    figures.update(rotor(quick, figures.get("jsbsim_frame_us_median"), fmu_cache))
+    if not quick:  # the rotor FMUs with their wake probes take minutes to build (cached after the first run)
+        figures.update(rotor(quick, figures.get("jsbsim_frame_us_median"), fmu_cache))
     figures["exact_vs_finite_state"] = exact_versus_finite_state()
     figures["scaling"] = scaling(quick)
     m = FiniteStateModel(12, 8)
@@ -247,6 +250,7 @@ def full(quick: bool = False, fmu_cache: Path = Path("build") / "fmu") -> dict:
     from .peers import dynbem_steps
 
     figures["peers"] = {"dynbem": dynbem_steps(quick)}  # None where not installed (pip install rotor-inflow[peers])
+    figures["load_average"] = {"start": load_start, "end": os.getloadavg()[0]}
     return figures
 
 

@@ -46,9 +46,10 @@ def _rotor(f: dict) -> list[str]:
         step = "1 ms" if abs(h - 1e-3) < 1e-12 else f"1/{round(1 / h)} s"
         chosen = " (the bridge's)" if h == f["rotor_step_internal_s"] else ""
         ratio = f"{r['over_jsbsim_frame']:.3g} JSBSim frames; " if r.get("over_jsbsim_frame") else ""
+        n = r["internal_steps_per_frame"]
         lines.append(_row(f"rotor FMU doStep of a 120 Hz frame, internal step {step}{chosen}", r["c_us_median"],
                           r["c_us_p99"], "µs",
-                          f"{ratio}{r['internal_steps_per_frame']} internal steps; hover trim against h → 0: "
+                          f"{ratio}{n} internal step{'s' if n > 1 else ''}; hover trim against h → 0: "
                           f"collective {r['collective_error_pct_travel']:+.2g} % of travel, power "
                           f"{r['power_error_pct']:+.2g} %"))  # fmt: skip
     py_ratio = f"{f['python_blade_rotor_over_jsbsim_frame']:.3g} JSBSim frames, " if frame else ""
@@ -63,15 +64,36 @@ def _rotor_note(f: dict) -> list[str]:
     if "rotor_steps" not in f:
         return []
     lim = f["rotor_hover_limit"]
-    h = f["rotor_step_internal_s"]
-    ratio = f.get("rotor_step_over_jsbsim_frame")
-    ratio_text = f"{ratio:.3g} JSBSim frames (issue 18's target: ≤ 3)" if ratio else "no JSBSim here"
     return ["", f"Rotor FMU: {f['rotor_case']}.  `rotor_step_c_us_median` is the internal step "
-                f"{h:.4g} s ({f['rotor_step_choice']}: hover-trim collective within ±5 % of its "
-                f"{lim['collective_travel_rad']:.2f} rad travel and power within ±10 % of the limit h → 0, "
+                f"{f['rotor_step_internal_s']:.4g} s ({f['rotor_step_choice']}: hover-trim collective within ±5 % "
+                f"of its {lim['collective_travel_rad']:.2f} rad travel and power within ±10 % of the limit h → 0, "
                 f"θ_0 = {lim['theta_0_rad']:.4f} rad and {lim['shaft_power_w'] / 1e3:.0f} kW at "
-                f"{lim['hub_thrust_n'] / 1e3:.1f} kN, Richardson from the two finest steps): "
-                f"{ratio_text}."]  # fmt: skip
+                f"{lim['hub_thrust_n'] / 1e3:.1f} kN, Richardson from the two finest steps)."]  # fmt: skip
+
+
+#: the targets the table's run is checked against: (what, figure, limit, unit); issue 18 for the rotor FMU's
+TARGETS = (
+    ("C step", "inflow_step_c_us_median", 10.0, "µs"),
+    ("C step", "c_step_over_jsbsim_frame", 1.0, "JSBSim frame"),
+    ("step through fmpy", "fmpy_step_us_median", 30.0, "µs"),
+    ("numpy core step", "numpy_step_us_median", 100.0, "µs"),
+    ("instantiate + initialise", "instantiate_initialize_ms_median", 5.0, "ms"),
+    ("rotor FMU frame", "rotor_step_over_jsbsim_frame", 3.0, "JSBSim frames"),
+)
+
+
+def _ratios_and_targets(f: dict) -> list[str]:
+    """The medians over the same run's JSBSim frame, and each target met or not in this run."""
+    frame = f.get("jsbsim_frame_us_median")
+    if not frame:
+        return []
+    names = (("C step", "inflow_step_c_us_median"), ("through fmpy", "fmpy_step_us_median"),
+             ("numpy core", "numpy_step_us_median"), ("rotor FMU frame", "rotor_step_c_us_median"),
+             ("Python blade elements", "python_blade_rotor_step_us_median"))  # fmt: skip
+    ratios = ", ".join(f"{n} {f[k] / frame:.3g}" for n, k in names if f.get(k) is not None)
+    met = [f"{n} ≤ {lim:g} {u}: {'met' if f[k] <= lim else 'not met'} ({f[k]:.3g})" for n, k, lim, u in TARGETS
+           if f.get(k) is not None]  # fmt: skip
+    return ["", f"In JSBSim frames ({frame:.3g} µs in this run): {ratios}.  Targets: {'; '.join(met)}."]
 
 
 def markdown(f: dict) -> str:
@@ -81,8 +103,10 @@ def markdown(f: dict) -> str:
                "of the peak")
     peak = (f"C step at {100 * f['c_step_fraction_of_peak']:.1f} % of this machine's matmul peak "
             f"({f['machine_peak_gflops']:.0f} GFLOP/s)")  # fmt: skip
+    la = f.get("load_average")
+    load = f", load average {la['start']:.1f} to {la['end']:.1f}" if la else ""
     lines = [
-        f"One run of `make bench` (python {m.get('python')}, numpy {m.get('numpy')}, {m.get('cpus')} CPUs; "
+        f"One run of `make bench` (python {m.get('python')}, numpy {m.get('numpy')}, {m.get('cpus')} CPUs{load}; "
         f"{f['case']}).",
         "",
         "| what | median | p99 | unit | what it computes |",
@@ -106,6 +130,7 @@ def markdown(f: dict) -> str:
         _row("floating-point operations per step (between refreshes)", f["flops_per_step"] / 1e3, None, "kflop", peak),
         *_rotor(f),
         *_peers(f),
+        *_ratios_and_targets(f),
         *_rotor_note(f),
         *_scaling(f["scaling"]),
     ]  # fmt: skip

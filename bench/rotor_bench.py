@@ -209,7 +209,7 @@ def rotor_figures(quick: bool, jsbsim_frame_us: float | None, host: Path, tmp: P
     trims = {h: hover_trim(paths[h], target) for h in STEPS_S}
     trim_s = time.perf_counter() - t0
     limit, acc = accuracy(trims, travel)
-    frames = 400 if quick else 2000
+    frames = 400 if quick else 2000  # 2000 frames: 17 s of the manoeuvre, 2 s of doSteps at 1 ms
     rows = []
     for h in STEPS_S:
         c = c_step_us(host, paths[h], specs[h].token(), frames, tmp)

@@ -123,6 +123,7 @@ def _figures(with_rotor: bool) -> dict:
                 for h, n, us, col, pw in ((1e-3, 9, 560.0, -0.84, -5.0), (1 / 240, 2, 150.0, -3.5, -21.0),
                                           (1 / 120, 1, 130.0, -6.2, -37.0))]  # fmt: skip
         f.update({"rotor_case": "AH-1S", "rotor_steps": rows, "rotor_step_internal_s": 1e-3,
+                  "rotor_step_c_us_median": 560.0,
                   "rotor_step_choice": "fastest within accuracy", "rotor_step_over_jsbsim_frame": 28.0,
                   "rotor_hover_limit": {"theta_0_rad": 0.272, "shaft_power_w": 6.05e5, "hub_thrust_n": 35358.0,
                                         "collective_travel_rad": 0.44},
@@ -138,7 +139,8 @@ def test_table_has_a_row_per_internal_step_the_bridges_marked_and_the_python_rot
     assert [r for r in rows if "(the bridge's)" in r] == [rows[0]]
     assert "| 560 | 1.12e+03 | µs |" in rows[0] and "28 JSBSim frames" in rows[0]
     assert "| Python blade elements of a 120 Hz frame | 1.8e+03 |" in table
-    assert "28 JSBSim frames (issue 18's target: ≤ 3)" in table
+    assert "rotor FMU frame ≤ 3 JSBSim frames: not met (28)" in table
+    assert "rotor FMU frame 28," in table  # 560 µs over the JSBSim frame's 20 µs
 
 
 def test_table_without_the_rotor_figures_has_no_rotor_rows():
