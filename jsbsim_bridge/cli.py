@@ -6,8 +6,9 @@ import math
 import sys
 from pathlib import Path
 
-#: --rotor-steps above this are refused: 64 internal steps of a 60 Hz frame are 0.26 ms, finer than the FMU needs
-MAX_ROTOR_STEPS = 64
+#: --rotor-step outside this is refused [s]: below 0.1 ms a 120 Hz frame takes over 80 internal steps; above 50 ms
+#: (the 20 Hz frame) the blade-passage harmonics of any rotor are lost
+ROTOR_STEP_RANGE_S = (1e-4, 0.05)
 
 
 def register(sub) -> None:
@@ -24,12 +25,12 @@ def register(sub) -> None:
     p.add_argument("--coupling", choices=("fmu", "identity"), default="fmu",
                    help="fmu: the FMU's wake drives the downwash; identity: FGRotor's own (the stock aircraft)")
     p.add_argument("--rotor", choices=("fgrotor", "blade-element", "fmu"), default=None,
-                   help="the main rotor: JSBSim's FGRotor (the stock aircraft, the default), the rotor FMU (blades "
-                        "and inflow in one compiled step; its internal step and trim are still being settled, "
-                        "docs/bridge.md), or the bridge's Python blade elements in the FMU's inflow")  # fmt: skip
-    p.add_argument("--rotor-steps", type=int, default=None, metavar="N",
-                   help="the rotor FMU's internal steps per frame (default "
-                        f"{_rotor_steps_default()}: its accuracy and cost, docs/bridge.md)")  # fmt: skip
+                   help="the main rotor: the rotor FMU (blades and inflow in one compiled step; the default with "
+                        "--coupling fmu), JSBSim's FGRotor (the stock aircraft; the default with --coupling identity), "
+                        "or the bridge's Python blade elements in the FMU's inflow")  # fmt: skip
+    p.add_argument("--rotor-step", type=float, default=None, metavar="S",
+                   help=f"the rotor FMU's internal step [s] (default {_rotor_step_default():g}: its accuracy and cost, "
+                        "docs/bridge.md)")  # fmt: skip
     p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s]")
     p.add_argument("--quiet", action="store_true",
                    help="no progress of the trim and the flight on stderr (shown only on a terminal anyway)")
@@ -49,10 +50,10 @@ def register(sub) -> None:
     r.set_defaults(execute=run_rotors)
 
 
-def _rotor_steps_default() -> int:
-    from .rotor_fmu_kind import STEPS_PER_FRAME
+def _rotor_step_default() -> float:
+    from .rotor_fmu_kind import ROTOR_STEP_S
 
-    return STEPS_PER_FRAME
+    return ROTOR_STEP_S
 
 
 def run_compare(args) -> int:
@@ -106,17 +107,18 @@ def run_sim(args) -> int:
         raise InflowConfigError(f"--duration {args.duration!r}: allowed a finite number > 0 [s]")
     out = args.out if args.out is not None else Path("results") / "sim" / scenario.name
     quiet = getattr(args, "quiet", False)  # a namespace made by a caller, without the option: not quiet
-    rotor = args.rotor if args.rotor is not None else "fgrotor"
-    steps = getattr(args, "rotor_steps", None)
-    if steps is not None and not (rotor == "fmu" and 1 <= steps <= MAX_ROTOR_STEPS):
-        raise InflowConfigError(f"--rotor-steps {steps!r}: allowed a whole number in [1, {MAX_ROTOR_STEPS}], with "
-                                "the rotor FMU (--rotor fmu)")  # fmt: skip
+    rotor = args.rotor if args.rotor is not None else ("fmu" if args.coupling == "fmu" else "fgrotor")
+    step = getattr(args, "rotor_step", None)
+    lo, hi = ROTOR_STEP_RANGE_S
+    if step is not None and not (rotor == "fmu" and lo <= step <= hi):
+        raise InflowConfigError(f"--rotor-step {step!r}: allowed a step in [{lo:g}, {hi:g}] s, with the rotor FMU "
+                                "(--rotor fmu)")  # fmt: skip
     opts = RunOptions(out=out, budget_us=args.budget_us, on_miss=args.on_miss, realtime=args.realtime,
                       flightgear=args.flightgear, pilot_udp_port=args.pilot_udp, odd=args.odd, even=even,
                       mode=args.coupling, rotor=rotor, duration_s=args.duration,
                       progress=False if quiet else None)  # fmt: skip
-    if steps is not None:
-        opts.rotor_steps_per_frame = steps
+    if step is not None:
+        opts.rotor_step_s = step
     summary = run(scenario, opts)
     print(summary_text(summary, out))
     if "save_error" in summary:

@@ -229,10 +229,12 @@ def trim_derivatives(coupling, cyclic_rad: float = 0.005, yaw_acceleration: floa
             "gain_1c": math.hypot(*g[0]), "gain_1s": math.hypot(*g[1]), "shaft_inertia_kgm2": j}  # fmt: skip
 
 
-#: the rotor FMU's internal steps per frame (its fixed step is the frame over this)
-STEPS_PER_FRAME = 8
+#: the AFCS's gains with this rotor, relative to the ah1s's (tuned on FGRotor)
+AFCS_GAIN_SCALES: dict[str, float] = {}
 
-
-def rotor_fmu_step_s(rate_hz: int, steps_per_frame: int = STEPS_PER_FRAME) -> float:
-    return 1.0 / (rate_hz * steps_per_frame)
+#: the rotor FMU's internal step [s] (a 120 Hz frame: 9 steps of 0.93 ms).  Its coupling of blades and inflow is
+#: first order in the step (docs/rotor_fmu.md), with a large constant for the two-bladed rotor's blade-passage
+#: harmonics: the hover trim's collective and power move by 1.6 % of travel and 6 % between 2.08 and 1.04 ms, and at
+#: one step per frame (8.3 ms) the (12, 8) aircraft does not trim (docs/bridge.md, the rotor FMU's step)
+ROTOR_STEP_S = 1.0e-3
 

@@ -30,7 +30,7 @@ from .aircraft import RotorGeometry
 from .coupling import BridgeError, Coupling, FmuRotor, fmu_spec
 from .coupling_be import AFCS_PITCH_RATE_SCALE, BladeElementCoupling
 from .rotor_fmu import RotorFmu, rotor_description, rotor_fmu_spec
-from .rotor_fmu_kind import STEPS_PER_FRAME, RotorFmuCoupling, rotor_fmu_step_s, trim_derivatives
+from .rotor_fmu_kind import AFCS_GAIN_SCALES, ROTOR_STEP_S, RotorFmuCoupling, trim_derivatives
 from .scenario import Initial
 from .trim import TrimResult, trim
 from .trim import residual as trim_residual
@@ -133,6 +133,10 @@ class MainRotor(ABC):
         """Q Ω of the main rotor [ft·lbf/s], for the rotor-speed model."""
         return self.coupling.main_rotor_power_ftlbf_s()
 
+    def report(self) -> dict | None:
+        """What the summary records of this rotor besides the common keys (None: nothing)."""
+        return None
+
     def close(self) -> None:
         if self.coupling.fmu is not None:
             self.coupling.fmu.close()
@@ -203,7 +207,7 @@ class RotorFmuMain(MainRotor):
     """The rotor FMU (``rotor_fmu``: the AH-1S's teetering rotor of ``scenarios/rotors/ah1s.toml`` and the
     finite-state inflow, with the three wake probes) carries the main rotor's loads through ``<external_reactions>``
     at the hub and gives the downwash; FGRotor's main rotor is shrunk and only turns the tail rotor.  Its internal
-    step is the frame over ``opts.rotor_steps_per_frame`` (``rotor_fmu_kind.STEPS_PER_FRAME``)."""
+    step is ``opts.rotor_step_s`` (``rotor_fmu_kind.ROTOR_STEP_S``)."""
 
     name = "fmu"
 
@@ -212,8 +216,7 @@ class RotorFmuMain(MainRotor):
         if opts.mode != "fmu":
             raise BridgeError("the rotor FMU gives the downwash itself: it needs --coupling fmu")
         rotor = rotor_description()
-        steps = getattr(opts, "rotor_steps_per_frame", STEPS_PER_FRAME)
-        spec = rotor_fmu_spec(geom, rotor, opts.odd, opts.even, rotor_fmu_step_s(rate_hz, steps))
+        spec = rotor_fmu_spec(geom, rotor, opts.odd, opts.even, getattr(opts, "rotor_step_s", ROTOR_STEP_S))
         self.coupling = RotorFmuCoupling(fdm, RotorFmu(cached_fmu(spec, opts.fmu_cache, opts.progress)), geom, rotor)
         #: ``rotor_fmu_kind.trim_derivatives`` at the trim point: the flapping's phase behind the cyclic, J
         self.cyclic: dict | None = None
@@ -225,8 +228,17 @@ class RotorFmuMain(MainRotor):
         self.cyclic = trim_derivatives(self.coupling)
         return result
 
+    def configure_afcs(self, checked_set: Callable[[str, float], None]) -> None:
+        """The AFCS's gains for this rotor (``rotor_fmu_kind.AFCS_GAIN_SCALES``)."""
+        for gain, scale in AFCS_GAIN_SCALES.items():
+            checked_set(gain, self.fdm[gain] * scale)
+
     def before_run(self, t: float, dt: float) -> None:
         self.coupling.frame(t, dt)
+
+    def report(self) -> dict:
+        """summary.json's ``rotor_fmu``: the internal step and the trim point's ``trim_derivatives``."""
+        return {"internal_step_s": self.coupling.fmu.step_s, **(self.cyclic or {})}
 
 
 #: the ``--rotor`` names and their kinds

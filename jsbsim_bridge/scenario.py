@@ -32,6 +32,8 @@ File layout (``scenarios/*.toml``)::
     t_s = [0.0, 40.0]              # optional target track (absent: hold the value at t = 0), with
     target_kt = [0.0, 100.0]       #   target_kt (speed), target_deg (pitch, roll, heading) or target_ft (height)
     kp = 0.05                      # gains >= 0 and limits: see PILOT_GAINS and docs/scenarios.md
+    [pilot.gains.<rotor>.<hold>]   # optional: kp, kd, ki (the speed hold's kp, ki) in place of the hold's when
+    kp = 0.04                      #   flying with that main rotor (ROTOR_NAMES): each aircraft's own design
 
 Input values are offsets from the trimmed control position in normalised stick units (full travel is 1), so a
 scenario without inputs holds the trim.  Positive is collective up, lateral cyclic right, longitudinal cyclic forward
@@ -44,7 +46,8 @@ The ``[pilot]`` table (``pilot.Pilot`` flies it) holds the aircraft on targets t
 speed through the pitch attitude (``[pilot.speed]`` sets the target of ``[pilot.pitch]``, which it needs), pitch
 attitude through the longitudinal cyclic, roll attitude through the lateral cyclic, heading through the pedal and
 height through the collective.  A pilot hold's command adds to its control's input track, if any (the track is then
-a feed-forward).
+a feed-forward).  ``[pilot.gains.<rotor>.<hold>]`` replaces some of a hold's gains for one main rotor
+(``PilotConfig.for_rotor``): the gains derive from the aircraft's response, which the main rotor sets.
 
 Every schema error raises :class:`ScenarioError`, whose message names the file, the dotted key (``input[2].control``,
 ``input[0].t_s[3]``; input tables count from 0), the bad value and what is allowed.  Unknown keys are errors.
@@ -57,7 +60,7 @@ import os
 import tomllib
 from bisect import bisect_right
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from importlib.resources import files
 from pathlib import Path
 from typing import Any
@@ -174,6 +177,10 @@ PILOT_GAINS = ("kp", "kd", "ki", "limit")
 #: the speed hold's: kp [deg of pitch attitude per kt], ki [deg per kt·s], each in [0, 10]; the attitude command's
 #: bounds pitch_min_deg < pitch_max_deg, each in [-45, 45], and its rate limit pitch_rate_limit_deg_s in (0, 60]
 SPEED_GAINS = ("kp", "ki", "pitch_min_deg", "pitch_max_deg", "pitch_rate_limit_deg_s")
+#: the main rotors a [pilot.gains.<rotor>] table may name (the bridge's --rotor kinds, aircraft.ROTORS)
+ROTOR_NAMES = ("fgrotor", "blade-element", "fmu")
+#: the gains a [pilot.gains.<rotor>.<hold>] table may replace: a stick hold's, the speed hold's
+ROTOR_GAINS = {"stick": ("kp", "kd", "ki"), "speed": ("kp", "ki")}
 
 
 @dataclass(frozen=True)
@@ -208,10 +215,17 @@ class PilotConfig:
     roll: PilotHold | None = None
     heading: PilotHold | None = None
     height: PilotHold | None = None
+    #: rotor → hold → gain → value: the [pilot.gains.<rotor>.<hold>] tables (empty: the holds' gains for every rotor)
+    gains: Mapping[str, Mapping[str, Mapping[str, float]]] = field(default_factory=dict, hash=False)
 
     def controls(self) -> dict[str, str]:
         """The controls the pilot drives → the hold that drives each."""
         return {PILOT_HOLDS[h][0]: h for h in PILOT_HOLDS if h != "speed" and getattr(self, h) is not None}
+
+    def for_rotor(self, rotor: str) -> PilotConfig:
+        """The holds flown with this main rotor: its [pilot.gains.<rotor>] gains in place of the holds' own."""
+        changes = {hold: replace(getattr(self, hold), **g) for hold, g in self.gains.get(rotor, {}).items()}
+        return replace(self, **changes)
 
 
 @dataclass(frozen=True)
@@ -465,8 +479,8 @@ def _pilot(c: _Checker, doc: Mapping[str, Any]) -> PilotConfig | None:
     if "pilot" not in doc:
         return None
     table = c.table(doc, "pilot")
-    c.keys(table, tuple(PILOT_HOLDS), "pilot.")
-    if not table:
+    c.keys(table, (*PILOT_HOLDS, "gains"), "pilot.")
+    if not set(table) - {"gains"}:
         raise c.fail("pilot", dict(table), "no hold", "at least one of the tables " +
                      ", ".join(f"[pilot.{h}]" for h in PILOT_HOLDS))  # fmt: skip
     holds: dict[str, Any] = {}
@@ -500,7 +514,25 @@ def _pilot(c: _Checker, doc: Mapping[str, Any]) -> PilotConfig | None:
             key = "t_s" if "t_s" in table["pitch"] else "target_deg"
             raise c.fail(f"pilot.pitch.{key}", table["pitch"][key], "a pitch target with [pilot.speed] on",
                          "no t_s or target_deg in [pilot.pitch] when [pilot.speed] sets its target")  # fmt: skip
-    return PilotConfig(**holds)
+    return PilotConfig(**holds, gains=_rotor_gains(c, table, holds))
+
+
+def _rotor_gains(c: _Checker, table: Mapping[str, Any], holds: Mapping[str, Any]) -> dict:
+    """The [pilot.gains.<rotor>.<hold>] tables: known rotors, holds the [pilot] table has, their gains' ranges."""
+    raw = c.table(table, "gains", "pilot.")
+    c.keys(raw, ROTOR_NAMES, "pilot.gains.")
+    out: dict[str, dict[str, dict[str, float]]] = {}
+    for rotor in raw:
+        per = c.table(raw, rotor, "pilot.gains.")
+        c.keys(per, tuple(holds), f"pilot.gains.{rotor}.")
+        for hold in per:
+            prefix = f"pilot.gains.{rotor}.{hold}."
+            g = c.table(per, hold, f"pilot.gains.{rotor}.")
+            allowed, interval = (ROTOR_GAINS["speed"], _SPEED_GAIN) if hold == "speed" else (ROTOR_GAINS["stick"],
+                                                                                              _STICK_GAIN)  # fmt: skip
+            c.keys(g, allowed, prefix)
+            out.setdefault(rotor, {})[hold] = {k: c.number(g, k, interval, prefix) for k in g}
+    return out
 
 
 def scenario_dir() -> Path:

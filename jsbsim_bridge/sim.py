@@ -37,7 +37,7 @@ from .frame_outputs import CSV_FLUSH_S, STATE_COLUMNS, FrameRecorder, fdm_packet
 from .loop import FrameLoop, PowerCut, RotorSpeedStep, required_power_ftlbf_s
 from .pacing import Pacer, realtime_scheduling
 from .pilot import Pilot
-from .rotor_fmu_kind import STEPS_PER_FRAME
+from .rotor_fmu_kind import ROTOR_STEP_S
 from .rotor_kinds import BE_GRID, MainRotor, cached_fmu, fmu_step_s, make_rotor
 from .rotor_speed import RotorSpeed
 from .scenario import Scenario
@@ -59,7 +59,8 @@ class RunOptions:
     even: int | None = 8
     mode: str = "fmu"
     rotor: str = "fgrotor"  # "blade-element", "fmu": the main rotor (rotor_kinds.ROTOR_KINDS; the CLI defaults to fmu)
-    rotor_steps_per_frame: int = STEPS_PER_FRAME  # the rotor FMU's internal steps per frame (rotor_fmu_kind)
+    rotor_step_s: float = ROTOR_STEP_S  # the rotor FMU's internal step [s] (rotor_fmu_kind)
+    fgrotor_hinge_offset_ft: float | None = None  # FGRotor's hinge offset replaced (aircraft.derive; trim_table)
     duration_s: float | None = None
     progress: bool | None = None  # the trim's and the flight's progress on stderr; None: when it is a terminal
     fmu_cache: Path = field(default_factory=lambda: Path("build") / "fmu")
@@ -121,7 +122,8 @@ def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
     ic = scenario.initial
     if opts.rotor in BRIDGE_ROTORS and opts.mode != "fmu":  # before the aircraft is derived: a usage error
         raise BridgeError(f"the {opts.rotor} rotor needs the FMU's inflow (--coupling fmu)")
-    fdm = make_fdm(derive(workdir, fixed_rpm=True, rotor=opts.rotor), scenario.rate_hz)
+    fdm = make_fdm(derive(workdir, fixed_rpm=True, rotor=opts.rotor, hinge_offset_ft=opts.fgrotor_hinge_offset_ft),
+                   scenario.rate_hz)  # fmt: skip
     _checked_set(fdm, "ic/h-sl-ft", ic.altitude_ft)
     fdm.run_ic()
     _checked_set(fdm, "propulsion/engine/x-rpm-dict", geom.nominal_rpm * geom.gear_ratio)
@@ -190,8 +192,10 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
             flying = True
             summary["trim"] = trim_result.as_dict()
             summary["fmu"] = main.fmu_path
+            if main.report() is not None:
+                summary["rotor_fmu"] = main.report()
             if scenario.pilot is not None:
-                pilot = Pilot.on_aircraft(scenario.pilot, fdm, trim_result)
+                pilot = Pilot.on_aircraft(scenario.pilot.for_rotor(opts.rotor), fdm, trim_result)
             inputs = ControlInputs(fdm, scenario, udp=receiver, pilot=pilot)
             fh = stack.enter_context(frames_path.open("w", newline=""))
             recorder = FrameRecorder(fh, fdm, PILOT_COMMANDS)
@@ -266,6 +270,10 @@ def summary_text(summary: dict, out: Path) -> str:
     s = summary["inflow_step_us"]
     fits = ", ".join(f"{hz} Hz" for hz in summary.get("fits_frame_rates_hz", [])) or "none"
     fmu = f"FMU: {summary['fmu']}\n" if summary.get("fmu") else ""
+    rf = summary.get("rotor_fmu")
+    if rf and "lag_1c_deg" in rf:
+        fmu += (f"rotor FMU: internal step {1e3 * rf['internal_step_s']:.3g} ms; at the trim the flapping lags the "
+                f"cyclic by {rf['lag_1c_deg']:.1f} deg (theta_1c) and {rf['lag_1s_deg']:.1f} deg (theta_1s)\n")
     ex, final = summary.get("excursions"), summary.get("final")
     flight = ""
     if ex is not None and final is not None:

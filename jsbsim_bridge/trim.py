@@ -27,8 +27,9 @@ RESIDUALS = ("accelerations/udot-ft_sec2", "accelerations/vdot-ft_sec2", "accele
 ANGULAR_ARM_FT = 20.0
 #: frames with integration suspended per evaluation: 0.75 s at 120 Hz, > 8 time constants of FGRotor's 0.09 s lag
 SETTLE_FRAMES = 90
-#: converged when every weighted residual is below this [ft/s²] (0.0005 g)
-TOLERANCE_FTPS2 = 0.016
+#: converged when every weighted residual is below this [ft/s²]: the body accelerations below 0.01 ft/s² (0.0003 g)
+#: and 0.0005 rad/s² (at ANGULAR_ARM_FT), inside issue 18's trim criteria of 0.01 ft/s² and 0.001 rad/s²
+TOLERANCE_FTPS2 = 0.01
 #: Newton iterations before the trim gives up: near a root the damped Newton method converges in a few, so this
 #: many without convergence means no trim point near the start rather than a slow approach
 MAX_ITERATIONS = 25

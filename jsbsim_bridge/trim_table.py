@@ -37,8 +37,9 @@ HP_FTLBF_S = 550.0
 
 
 def trim_point(rotor: str, speed_kt: float, odd: int, even: int | None, fmu_cache: Path | None = None,
-               progress: bool | None = False) -> dict:  # fmt: skip
-    """One level-flight trim at ``speed_kt`` with this main rotor: its controls, attitudes, power, iterations."""
+               progress: bool | None = False, hinge_offset_ft: float | None = None) -> dict:  # fmt: skip
+    """One level-flight trim at ``speed_kt`` with this main rotor (``hinge_offset_ft``: FGRotor's replaced): its
+    controls, attitudes, power, iterations, residual, and the rotor FMU's ``trim_derivatives``."""
     from .scenario import Initial, find_scenario, load_scenario
     from .sim import RunOptions, prepare
 
@@ -46,7 +47,8 @@ def trim_point(rotor: str, speed_kt: float, odd: int, even: int | None, fmu_cach
     scenario = dataclasses.replace(base, name=f"trim_{speed_kt:g}kt", afcs=False, fixed_rpm=True,
                                    initial=Initial(ALTITUDE_FT, speed_kt))  # fmt: skip
     with tempfile.TemporaryDirectory(prefix="rotor_inflow_trim_") as work:
-        opts = RunOptions(out=Path(work) / "out", rotor=rotor, odd=odd, even=even, progress=progress)
+        opts = RunOptions(out=Path(work) / "out", rotor=rotor, odd=odd, even=even, progress=progress,
+                          fgrotor_hinge_offset_ft=hinge_offset_ft)  # fmt: skip
         if fmu_cache is not None:
             opts.fmu_cache = fmu_cache
         fdm, main, result, _ = prepare(scenario, opts, Path(work))
@@ -80,32 +82,40 @@ def trim_table(speeds=SPEEDS_KT, odd: int = 12, even: int | None = 8, fmu_cache:
     rows = []
     for v in speeds:
         fg = trim_point("fgrotor", v, odd, even, fmu_cache, progress)
+        fg0 = trim_point("fgrotor", v, odd, even, fmu_cache, progress, hinge_offset_ft=0.0)
         fmu = trim_point("fmu", v, odd, even, fmu_cache, progress)
-        rows.append({"speed_kt": v, "fgrotor": fg, "fmu": fmu, "difference": compare(fg, fmu)})
+        rows.append({"speed_kt": v, "fgrotor": fg, "fgrotor_e0": fg0, "fmu": fmu, "difference": compare(fg, fmu),
+                     "difference_e0": compare(fg0, fmu)})  # fmt: skip
     return rows
 
 
 def markdown(rows: list[dict]) -> str:
+    """Two tables: the rotor FMU against the stock aircraft (the criteria), and the attribution: against FGRotor
+    without its hub moments (e = 0), the attitudes, iterations and the flapping's phase."""
     from inflow_core.cli.tables import markdown_table
 
-    body = []
+    first, second = [], []
     for r in rows:
-        fg, fm, d = r["fgrotor"], r["fmu"], r["difference"]
+        fg, f0, fm, d, d0 = r["fgrotor"], r["fgrotor_e0"], r["fmu"], r["difference"], r["difference_e0"]
         cells = [f"{r['speed_kt']:g}"]
         for c in ("collective", "longitudinal", "lateral"):
             cells.append(f"{fg['controls'][c]:.3f} / {fm['controls'][c]:.3f} ({d[c]:+.1f} %)")
         cells.append(f"{fg['power_hp']:.0f} / {fm['power_hp']:.0f} ({d['power']:+.1f} %)")
-        cells.append(f"{fg['controls']['pedal']:.3f} / {fm['controls']['pedal']:.3f} ({d['pedal']:+.1f} %)")
-        cells.append(f"{fg['theta_deg']:+.1f} / {fm['theta_deg']:+.1f}")
-        cells.append(f"{fg['phi_deg']:+.1f} / {fm['phi_deg']:+.1f}")
-        cells.append(f"{fg['iterations']} / {fm['iterations']}")
-        cyc = fm.get("cyclic")
-        cells.append(f"{cyc['lag_1c_deg']:.1f} / {cyc['lag_1s_deg']:.1f}" if cyc else "—")
         cells.append("yes" if d["met"] else "**no**")
-        body.append(cells)
-    head = ["V [kt]", "collective", "longitudinal", "lateral", "power [hp]", "pedal", "θ [°]", "φ [°]", "iterations",
-            "flap lag θ_1c / θ_1s [°]", "±5 % / ±10 %"]  # fmt: skip
-    return markdown_table(head, body)
+        first.append(cells)
+        cyc = fm.get("cyclic")
+        second.append([f"{r['speed_kt']:g}", *(f"{d0[c]:+.1f} %" for c in ("collective", "longitudinal", "lateral")),
+                       f"{d0['power']:+.1f} %", f"{d['pedal']:+.1f} % / {d0['pedal']:+.1f} %",
+                       " / ".join(f"{x['theta_deg']:+.1f}" for x in (fg, f0, fm)),
+                       " / ".join(f"{x['phi_deg']:+.1f}" for x in (fg, f0, fm)),
+                       " / ".join(str(x["iterations"]) for x in (fg, f0, fm)),
+                       f"{cyc['lag_1c_deg']:.1f} / {cyc['lag_1s_deg']:.1f}" if cyc else "—"])  # fmt: skip
+    a = markdown_table(["V [kt]", "collective FGRotor / FMU (Δ)", "longitudinal", "lateral", "power [hp]",
+                        "±5 % / ±10 %"], first)  # fmt: skip
+    b = markdown_table(["V [kt]", "Δ collective from e = 0", "Δ longitudinal", "Δ lateral", "Δ power",
+                        "Δ pedal from FGRotor / e = 0", "θ [°] FGRotor / e = 0 / FMU", "φ [°]", "iterations",
+                        "flap lag θ_1c / θ_1s [°]"], second)  # fmt: skip
+    return a + "\n\n" + b
 
 
 def write_doc(doc: Path, table: str) -> None:

@@ -115,6 +115,55 @@ def test_bad_pilot_tables_name_the_key_the_value_and_the_allowed(tmp_path, old, 
     assert allowed in message, message
 
 
+GAINS = """
+[pilot.gains.fmu.height]
+kp = 0.025
+[pilot.gains.fmu.speed]
+ki = 0.3
+"""
+
+
+def test_a_rotor_s_gains_replace_the_holds_own_for_that_rotor_only(tmp_path):
+    """[pilot.gains.<rotor>.<hold>]: the named gains in place of the hold's with that main rotor, the rest (targets,
+    limits, the other holds and rotors) as the file's [pilot] tables."""
+    base = _load(tmp_path, BASE + PILOT)[0].pilot
+    p = _load(tmp_path, BASE + PILOT + GAINS)[0].pilot
+    assert p.gains == {"fmu": {"height": {"kp": 0.025}, "speed": {"ki": 0.3}}}
+    assert p.for_rotor("fgrotor") == p and p.for_rotor("blade-element") == p
+    fmu = p.for_rotor("fmu")
+    assert fmu.height == PilotHold(None, 0.025, 0.01, 0.001, 0.3)
+    assert fmu.speed == SpeedHold(TargetTrack((0.0, 5.0), (0.0, 50.0)), 1.7, 0.3, -15.0, 10.0, 10.0)
+    assert (fmu.pitch, fmu.heading) == (base.pitch, base.heading)
+
+
+def test_the_rotor_names_are_the_bridge_s():
+    from jsbsim_bridge.aircraft import ROTORS
+    from jsbsim_bridge.rotor_kinds import ROTOR_KINDS
+    from jsbsim_bridge.scenario import ROTOR_NAMES
+
+    assert ROTOR_NAMES == ROTORS == tuple(ROTOR_KINDS)
+
+
+@pytest.mark.parametrize(("old", "new", "key", "value", "allowed"), [
+    ("[pilot.gains.fmu.height]", "[pilot.gains.rotor.height]", "pilot.gains.rotor", "{'height': {'kp': 0.025}}",
+     "keys fgrotor, blade-element, fmu"),
+    ("[pilot.gains.fmu.height]", "[pilot.gains.fmu.roll]", "pilot.gains.fmu.roll", "{'kp': 0.025}",
+     "keys speed, pitch, heading, height"),
+    ("kp = 0.025", "limit = 0.5", "pilot.gains.fmu.height.limit", "0.5", "keys kp, kd, ki"),
+    ("kp = 0.025", "kp = 1.5", "pilot.gains.fmu.height.kp", "1.5", "[0, 1]"),
+    ("ki = 0.3", "kd = 0.3", "pilot.gains.fmu.speed.kd", "0.3", "keys kp, ki"),
+    ("ki = 0.3", "ki = 11.0", "pilot.gains.fmu.speed.ki", "11.0", "[0, 10]"),
+])  # fmt: skip
+def test_bad_rotor_gains_name_the_key_the_value_and_the_allowed(tmp_path, old, new, key, value, allowed):
+    text = BASE + PILOT + GAINS
+    assert text.count(old) == 1, old
+    with pytest.raises(ScenarioError) as info:
+        _load(tmp_path, text.replace(old, new))
+    message = str(info.value)
+    assert re.search(rf"(?<![\w.\[]){re.escape(key)}(?![\w\[])", message), message
+    assert f"= {value}" in message and allowed in message, message
+
+
 def test_the_loops_that_need_one_another_are_refused_alone(tmp_path):
     no_pitch = BASE + PILOT.replace(PILOT[PILOT.index("[pilot.pitch]") : PILOT.index("[pilot.heading]")], "")
     with pytest.raises(ScenarioError, match=r"pilot\.speed = .*a speed hold without a pitch hold"):
@@ -302,27 +351,36 @@ def _frames(folder: Path) -> dict[str, np.ndarray]:
 
 
 @pytest.mark.slow
-def test_the_pilot_flies_the_acceleration_to_100_kt_with_fgrotor(tmp_path, fmu_build):
+@pytest.mark.parametrize("rotor", ["fgrotor", "fmu"])
+def test_the_pilot_flies_the_acceleration_to_100_kt_with_either_rotor(tmp_path, fmu_build, rotor):
     """A real flight test, not a check of the code's shape: the shipped accel_hover_to_100kt (the pilot on, gains
-    from pilot_design), FGRotor, governed rpm, AFCS on, 45 s at 120 Hz.  It fails if the pilot's signs, gains,
-    limits or anti-windup break, or if the aircraft changes under it.  The brief's criteria: 100 kt by 45 s,
-    |φ| ≤ 5°, heading within ±5°, height within ±50 ft.  Measured ((4, 2) here, (12, 8) in make demo, the same
-    to 0.1 kt and 0.1°, since FGRotor's loads do not see the truncation): 100 kt at 34 s, |φ| 2.9° (the trimmed
-    roll attitude of the hover is −2.8°), heading 1.3°, height 19.7 ft."""
+    from pilot_design: the holds' own with FGRotor, [pilot.gains.fmu] with the rotor FMU), governed rpm, AFCS on,
+    45 s at 120 Hz.  It fails if the pilot's signs, gains, limits or anti-windup break, or if the aircraft changes
+    under it.  The brief's criteria: 100 kt by 45 s, |φ| ≤ 5°, heading within ±5°, height within ±50 ft, with
+    both rotors.  Measured, (4, 2) here: FGRotor 100 kt at 34 s, |φ| 2.9° (the trimmed roll attitude of the hover
+    is −2.8°), heading 1.3°, height 19.7 ft, the same as (12, 8) to 0.1 kt and 0.1° since FGRotor's loads do not
+    see the truncation; the rotor FMU (its loads do see it) 100 kt at 36.5 s, |φ| 1.7°, heading 1.1°, height
+    26.0 ft.  (12, 8), make demo: the rotor FMU 100 kt
+    at 35.5 s, |φ| 3.3°, heading 2.5°, height 27.4 ft."""
     from jsbsim_bridge.aircraft import rotor_geometry
     from jsbsim_bridge.coupling import fmu_spec
+    from jsbsim_bridge.rotor_fmu import rotor_description, rotor_fmu_spec
+    from jsbsim_bridge.rotor_fmu_kind import ROTOR_STEP_S
     from jsbsim_bridge.scenario import find_scenario
     from jsbsim_bridge.sim import RunOptions, fmu_step_s, run
 
-    spec = fmu_spec(rotor_geometry(), odd=4, even=2, step_s=fmu_step_s(120))
+    if rotor == "fmu":
+        spec = rotor_fmu_spec(rotor_geometry(), rotor_description(), 4, 2, ROTOR_STEP_S)
+    else:
+        spec = fmu_spec(rotor_geometry(), odd=4, even=2, step_s=fmu_step_s(120))
     cache = tmp_path / "fmu"
     cache.mkdir()
     (cache / f"rotor_inflow_{spec.token().strip('{}')}.fmu").symlink_to(fmu_build(spec))  # the session's build
     scenario = load_scenario(find_scenario("accel_hover_to_100kt"))
     assert scenario.pilot is not None and scenario.inputs == ()  # flown by the pilot alone
     out = tmp_path / "run"
-    summary = run(scenario, RunOptions(out=out, odd=4, even=2, fmu_cache=cache))
-    assert summary["exit_reason"] == "completed" and summary["frames"] == 5400
+    summary = run(scenario, RunOptions(out=out, odd=4, even=2, fmu_cache=cache, rotor=rotor))
+    assert summary["exit_reason"] == "completed" and summary["frames"] == 5400 and summary["rotor"] == rotor
     d = _frames(out)
     t, cas = d["t_s"], d["vc_kt"]
     assert cas[t <= 45.0 + 1e-9].max() >= 100.0  # reached by 45 s
