@@ -5,7 +5,8 @@ six unknowns x = (collective, pitch, roll, yaw trim commands, θ, φ) are found 
 r = (u̇, v̇, ẇ [ft/s²], ṗ, q̇, ṙ [rad/s²]) = 0.  Each evaluation sets the initial condition, then runs frames with
 the integration suspended (time and state frozen) while the FCS lags, FGRotor's inflow lag and, in FMU mode, the
 FMU's steady state (its initialisation-mode preview) settle.  The Jacobian is by forward differences; steps are
-halved until the residual falls (a damped Newton method).
+halved until the residual falls (a damped Newton method), each projected onto the unknowns' bounds (``TRIM_LOWER``,
+``TRIM_UPPER``).
 """
 
 from __future__ import annotations
@@ -30,6 +31,11 @@ SETTLE_FRAMES = 90
 #: converged when every weighted residual is below this [ft/s²]: the body accelerations below 0.01 ft/s² (0.0003 g)
 #: and 0.0005 rad/s² (at ANGULAR_ARM_FT), inside issue 18's trim criteria of 0.01 ft/s² and 0.001 rad/s²
 TOLERANCE_FTPS2 = 0.01
+#: the unknowns' bounds: the trim commands' travel (collective [0, 1], the others [-1, 1]: the FCS clips stick plus
+#: trim to it, so beyond it a column of the Jacobian is zero and a Newton step through it runs away) and attitudes
+#: within ±45° (no level-flight trim of a helicopter lies beyond).  A step is projected onto them.
+TRIM_LOWER = np.array([0.0, -1.0, -1.0, -1.0, -np.pi / 4, -np.pi / 4])
+TRIM_UPPER = np.array([1.0, 1.0, 1.0, 1.0, np.pi / 4, np.pi / 4])
 #: Newton iterations before the trim gives up: near a root the damped Newton method converges in a few, so this
 #: many without convergence means no trim point near the start rather than a slow approach
 MAX_ITERATIONS = 25
@@ -118,12 +124,13 @@ def trim(fdm, coupling, altitude_ft: float, speed_kt: float, heading_deg: float 
             jac = np.empty((6, 6))
             for j in range(6):
                 xp = x.copy()
-                xp[j] += steps[j]
-                jac[:, j] = (residual(fdm, coupling, xp, ic) - r) / steps[j]
+                h = steps[j] if x[j] + steps[j] <= TRIM_UPPER[j] else -steps[j]  # backward at the upper bound
+                xp[j] += h
+                jac[:, j] = (residual(fdm, coupling, xp, ic) - r) / h
             dx = np.linalg.lstsq(jac, -r, rcond=None)[0]
             lam = 1.0
             for _ in range(8):
-                xn = x + lam * dx
+                xn = np.clip(x + lam * dx, TRIM_LOWER, TRIM_UPPER)
                 rn = residual(fdm, coupling, xn, ic)
                 if np.linalg.norm(rn) < np.linalg.norm(r):
                     break

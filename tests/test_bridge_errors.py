@@ -123,3 +123,29 @@ def test_the_flight_reports_progress_on_stderr_when_enabled(tmp_path, capsys):
     assert "flight hover" in err.err and "t=1 s" in err.err and "misses=" in err.err
     assert "ft" in err.err and "kt" in err.err
     assert err.out == ""
+
+
+def test_the_trim_s_newton_steps_stay_inside_the_controls_travel(monkeypatch):
+    """A control that saturates (the FCS clips stick plus trim to its travel) has a zero Jacobian column beyond it:
+    an unprojected Newton step that lands there never comes back (a trim-table run reached a lateral trim of −1e5).
+    Here the roll residual answers the lateral trim command only inside [−1, 1], as tanh(4 (δ + 0.5)): the first
+    Newton step from 0 asks for δ = −3.4 (the tanh's flank); projected onto the travel, the iterations converge to
+    the root at −0.5 and never evaluate a point outside the bounds."""
+    import numpy as np
+
+    from jsbsim_bridge import trim as trim_mod
+
+    seen = []
+
+    def fake_residual(fdm, coupling, x, ic):
+        seen.append(np.array(x, dtype=float))
+        lat = float(np.clip(x[2], -1.0, 1.0))
+        r = np.array(x, dtype=float) - np.array([0.4, 0.0, 0.0, 0.0, 0.0, 0.0])
+        r[2] = np.tanh(4.0 * (lat + 0.5))  # steep at the root, flat far from it
+        return r
+
+    monkeypatch.setattr(trim_mod, "residual", fake_residual)
+    result = trim_mod.trim(None, None, 500.0, 60.0, show_progress=False)
+    assert abs(result.controls[2] + 0.5) < 1e-2 and abs(result.controls[0] - 0.4) < 1e-2
+    xs = np.array(seen)
+    assert np.all(xs >= trim_mod.TRIM_LOWER - 1e-12) and np.all(xs <= trim_mod.TRIM_UPPER + 1e-12)
