@@ -29,5 +29,8 @@ bench: install
 	# the harness of the checkout (bench/, not installed): results/bench.json, bench.md, bench_scaling.png, and the
 	# table into docs/performance.md between its <!-- bench:begin --> and <!-- bench:end --> lines
 	$(BIN)/python -m bench --out results --doc docs/performance.md
+	# paced against unpaced frames of the bridge, alternating in the same session: results/realtime.json and the
+	# table between docs/performance.md's <!-- realtime:begin --> and <!-- realtime:end --> lines
+	$(BIN)/python -m bench.realtime --out results --doc docs/performance.md
 	# the blade-element rotor plus the inflow per 120 Hz frame in the bridge (summary.json: inflow_step_us)
 	$(BIN)/rotor-inflow sim hover --rotor blade-element --odd 4 --even 2 --duration 30 --out results/bench_blade_element

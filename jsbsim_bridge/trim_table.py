@@ -120,11 +120,12 @@ def markdown(rows: list[dict]) -> str:
 
 def write_doc(doc: Path, table: str) -> None:
     """Replace what lies between the BEGIN and END lines of ``doc`` by ``table``."""
-    text = doc.read_text()
-    i, j = text.find(BEGIN), text.find(END)
-    if i < 0 or j < i:
-        raise InflowConfigError(f"{doc} has no {BEGIN} ... {END} lines to put the trim table between")
-    doc.write_text(text[: i + len(BEGIN)] + "\n" + table + "\n" + text[j:])
+    from inflow_core.cli.tables import replace_between
+
+    try:
+        replace_between(doc, BEGIN, END, table)
+    except ValueError as exc:
+        raise InflowConfigError(str(exc)) from None
 
 
 def register(sub) -> None:
