@@ -160,7 +160,7 @@ class FGRotorMain(MainRotor):
 
     def trim(self, initial: Initial) -> TrimResult:
         self.coupling.begin_trim()
-        return _trim(self.fdm, self.coupling, initial, self.opts.progress)
+        return _trim(self.fdm, self.coupling, initial, self.opts.progress, x0=getattr(self.opts, "trim_start", None))
 
     def before_run(self, t: float, dt: float) -> None:
         self.coupling.frame(t, dt)
@@ -224,7 +224,7 @@ class RotorFmuMain(MainRotor):
     def trim(self, initial: Initial) -> TrimResult:
         """Trim on the FMU's periodic steady states, then measure its cyclic response and J there."""
         self.coupling.begin_trim()
-        result = _trim(self.fdm, self.coupling, initial, self.opts.progress)
+        result = _trim(self.fdm, self.coupling, initial, self.opts.progress, x0=getattr(self.opts, "trim_start", None))
         self.cyclic = trim_derivatives(self.coupling)
         return result
 

@@ -61,6 +61,7 @@ class RunOptions:
     rotor: str = "fgrotor"  # "blade-element", "fmu": the main rotor (rotor_kinds.ROTOR_KINDS; the CLI defaults to fmu)
     rotor_step_s: float = ROTOR_STEP_S  # the rotor FMU's internal step [s] (rotor_fmu_kind)
     fgrotor_hinge_offset_ft: float | None = None  # FGRotor's hinge offset replaced (aircraft.derive; trim_table)
+    trim_start: tuple | None = None  # the trim's start (4 trim commands, θ, φ [rad]; None: trim.trim's default)
     duration_s: float | None = None
     progress: bool | None = None  # the trim's and the flight's progress on stderr; None: when it is a terminal
     fmu_cache: Path = field(default_factory=lambda: Path("build") / "fmu")

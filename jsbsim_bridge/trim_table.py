@@ -37,9 +37,11 @@ HP_FTLBF_S = 550.0
 
 
 def trim_point(rotor: str, speed_kt: float, odd: int, even: int | None, fmu_cache: Path | None = None,
-               progress: bool | None = False, hinge_offset_ft: float | None = None) -> dict:  # fmt: skip
+               progress: bool | None = False, hinge_offset_ft: float | None = None,
+               start: dict | None = None) -> dict:  # fmt: skip
     """One level-flight trim at ``speed_kt`` with this main rotor (``hinge_offset_ft``: FGRotor's replaced): its
-    controls, attitudes, power, iterations, residual, and the rotor FMU's ``trim_derivatives``."""
+    controls, attitudes, power, iterations, residual, and the rotor FMU's ``trim_derivatives``.  ``start``: a row of
+    this function (the same rotor at the previous speed) to start the Newton iterations from, as a sweep does."""
     from .scenario import Initial, find_scenario, load_scenario
     from .sim import RunOptions, prepare
 
@@ -47,8 +49,10 @@ def trim_point(rotor: str, speed_kt: float, odd: int, even: int | None, fmu_cach
     scenario = dataclasses.replace(base, name=f"trim_{speed_kt:g}kt", afcs=False, fixed_rpm=True,
                                    initial=Initial(ALTITUDE_FT, speed_kt))  # fmt: skip
     with tempfile.TemporaryDirectory(prefix="rotor_inflow_trim_") as work:
+        x0 = None if start is None else (*(start["controls"][c] for c in CONTROL_ORDER),
+                                         math.radians(start["theta_deg"]), math.radians(start["phi_deg"]))  # fmt: skip
         opts = RunOptions(out=Path(work) / "out", rotor=rotor, odd=odd, even=even, progress=progress,
-                          fgrotor_hinge_offset_ft=hinge_offset_ft)  # fmt: skip
+                          fgrotor_hinge_offset_ft=hinge_offset_ft, trim_start=x0)  # fmt: skip
         if fmu_cache is not None:
             opts.fmu_cache = fmu_cache
         fdm, main, result, _ = prepare(scenario, opts, Path(work))
@@ -78,12 +82,15 @@ def compare(fg: dict, fmu: dict) -> dict:
 
 def trim_table(speeds=SPEEDS_KT, odd: int = 12, even: int | None = 8, fmu_cache: Path | None = None,
                progress: bool | None = False) -> list[dict]:  # fmt: skip
-    """Both rotors' trims at each speed and their differences: one row per speed."""
-    rows = []
+    """Both rotors' trims at each speed and their differences: one row per speed.  The first speed's trims start from
+    the trim's default (as ``rotor-inflow sim`` does), each later one from the same rotor's at the speed before."""
+    rows: list[dict] = []
     for v in speeds:
-        fg = trim_point("fgrotor", v, odd, even, fmu_cache, progress)
-        fg0 = trim_point("fgrotor", v, odd, even, fmu_cache, progress, hinge_offset_ft=0.0)
-        fmu = trim_point("fmu", v, odd, even, fmu_cache, progress)
+        last = rows[-1] if rows else {}  # each trim starts from the same rotor's at the previous speed (a sweep)
+        fg = trim_point("fgrotor", v, odd, even, fmu_cache, progress, start=last.get("fgrotor"))
+        fg0 = trim_point("fgrotor", v, odd, even, fmu_cache, progress, hinge_offset_ft=0.0,
+                         start=last.get("fgrotor_e0"))  # fmt: skip
+        fmu = trim_point("fmu", v, odd, even, fmu_cache, progress, start=last.get("fmu"))
         rows.append({"speed_kt": v, "fgrotor": fg, "fgrotor_e0": fg0, "fmu": fmu, "difference": compare(fg, fmu),
                      "difference_e0": compare(fg0, fmu)})  # fmt: skip
     return rows
