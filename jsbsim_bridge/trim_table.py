@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import sys
 import tempfile
 from pathlib import Path
 
@@ -72,7 +73,10 @@ def trim_point(rotor: str, speed_kt: float, odd: int, even: int | None, fmu_cach
 
 
 def compare(fg: dict, fmu: dict) -> dict:
-    """The differences of one speed: controls in % of travel (FMU − FGRotor), power in % of FGRotor's."""
+    """The differences of one speed: controls in % of travel (FMU − FGRotor), power in % of FGRotor's; None when
+    either trim failed."""
+    if "failed" in fg or "failed" in fmu:
+        return None
     d = {c: 100.0 * (fmu["controls"][c] - fg["controls"][c]) / TRAVEL[c] for c in CONTROL_ORDER}
     d["power"] = 100.0 * (fmu["power_hp"] - fg["power_hp"]) / fg["power_hp"]
     d["met"] = all(abs(d[c]) <= CONTROL_TOLERANCE_PCT for c in ("collective", "longitudinal", "lateral")) and abs(
@@ -86,14 +90,28 @@ def trim_table(speeds=SPEEDS_KT, odd: int = 12, even: int | None = 8, fmu_cache:
     the trim's default (as ``rotor-inflow sim`` does), each later one from the same rotor's at the speed before."""
     rows: list[dict] = []
     for v in speeds:
-        last = rows[-1] if rows else {}  # each trim starts from the same rotor's at the previous speed (a sweep)
-        fg = trim_point("fgrotor", v, odd, even, fmu_cache, progress, start=last.get("fgrotor"))
-        fg0 = trim_point("fgrotor", v, odd, even, fmu_cache, progress, hinge_offset_ft=0.0,
-                         start=last.get("fgrotor_e0"))  # fmt: skip
-        fmu = trim_point("fmu", v, odd, even, fmu_cache, progress, start=last.get("fmu"))
-        rows.append({"speed_kt": v, "fgrotor": fg, "fgrotor_e0": fg0, "fmu": fmu, "difference": compare(fg, fmu),
-                     "difference_e0": compare(fg0, fmu)})  # fmt: skip
+        last = rows[-1] if rows else {}
+        row: dict = {"speed_kt": v}
+        for kind, rotor, e in (("fgrotor", "fgrotor", None), ("fgrotor_e0", "fgrotor", 0.0), ("fmu", "fmu", None)):
+            start = last.get(kind)  # from the same rotor's trim at the previous speed (a sweep), if it trimmed
+            row[kind] = _trim_or_failure(rotor, v, odd, even, fmu_cache, progress, e,
+                                         start if start and "failed" not in start else None)  # fmt: skip
+            print(f"trim-table: {v:g} kt, {kind}: " + (row[kind]["failed"] if "failed" in row[kind] else
+                  f"{row[kind]['iterations']} iterations"), file=sys.stderr)  # fmt: skip
+        row["difference"] = compare(row["fgrotor"], row["fmu"])
+        row["difference_e0"] = compare(row["fgrotor_e0"], row["fmu"])
+        rows.append(row)
     return rows
+
+
+def _trim_or_failure(rotor, v, odd, even, fmu_cache, progress, hinge_offset_ft, start) -> dict:
+    """``trim_point``'s row, or ``{"failed": the trim's message}`` when there is no trim (shown in the table)."""
+    from .trim import TrimError
+
+    try:
+        return trim_point(rotor, v, odd, even, fmu_cache, progress, hinge_offset_ft=hinge_offset_ft, start=start)
+    except TrimError as exc:
+        return {"rotor": rotor, "speed_kt": v, "failed": str(exc)}
 
 
 def markdown(rows: list[dict]) -> str:
@@ -104,18 +122,25 @@ def markdown(rows: list[dict]) -> str:
     first, second = [], []
     for r in rows:
         fg, f0, fm, d, d0 = r["fgrotor"], r["fgrotor_e0"], r["fmu"], r["difference"], r["difference_e0"]
-        cells = [f"{r['speed_kt']:g}"]
-        for c in ("collective", "longitudinal", "lateral"):
-            cells.append(f"{fg['controls'][c]:.3f} / {fm['controls'][c]:.3f} ({d[c]:+.1f} %)")
-        cells.append(f"{fg['power_hp']:.0f} / {fm['power_hp']:.0f} ({d['power']:+.1f} %)")
-        cells.append("yes" if d["met"] else "**no**")
-        first.append(cells)
+        v = f"{r['speed_kt']:g}"
+        if d is None:
+            who = " and ".join(n for n, x in (("FGRotor", fg), ("the rotor FMU", fm)) if "failed" in x)
+            first.append([v, f"no trim ({who})", "", "", "", "**no**"])
+        else:
+            cells = [v]
+            for c in ("collective", "longitudinal", "lateral"):
+                cells.append(f"{fg['controls'][c]:.3f} / {fm['controls'][c]:.3f} ({d[c]:+.1f} %)")
+            cells.append(f"{fg['power_hp']:.0f} / {fm['power_hp']:.0f} ({d['power']:+.1f} %)")
+            cells.append("yes" if d["met"] else "**no**")
+            first.append(cells)
         cyc = fm.get("cyclic")
-        second.append([f"{r['speed_kt']:g}", *(f"{d0[c]:+.1f} %" for c in ("collective", "longitudinal", "lateral")),
-                       f"{d0['power']:+.1f} %", f"{d['pedal']:+.1f} % / {d0['pedal']:+.1f} %",
-                       " / ".join(f"{x['theta_deg']:+.1f}" for x in (fg, f0, fm)),
-                       " / ".join(f"{x['phi_deg']:+.1f}" for x in (fg, f0, fm)),
-                       " / ".join(str(x["iterations"]) for x in (fg, f0, fm)),
+        ok = (fg, f0, fm)
+        second.append([v, *((f"{d0[c]:+.1f} %" for c in ("collective", "longitudinal", "lateral")) if d0 else
+                            ("no trim",) * 3), f"{d0['power']:+.1f} %" if d0 else "no trim",
+                       (f"{d['pedal']:+.1f} %" if d else "—") + " / " + (f"{d0['pedal']:+.1f} %" if d0 else "—"),
+                       " / ".join("—" if "failed" in x else f"{x['theta_deg']:+.1f}" for x in ok),
+                       " / ".join("—" if "failed" in x else f"{x['phi_deg']:+.1f}" for x in ok),
+                       " / ".join("none" if "failed" in x else str(x["iterations"]) for x in ok),
                        f"{cyc['lag_1c_deg']:.1f} / {cyc['lag_1s_deg']:.1f}" if cyc else "—"])  # fmt: skip
     a = markdown_table(["V [kt]", "collective FGRotor / FMU (Δ)", "longitudinal", "lateral", "power [hp]",
                         "±5 % / ±10 %"], first)  # fmt: skip

@@ -33,6 +33,11 @@ def test_the_tables_carry_each_speed_and_the_verdict(tmp_path):
              "difference_e0": tt.compare(fg, fmu)}]  # fmt: skip
     text = tt.markdown(rows)
     assert "| 0 | 0.400 / 0.460 (+6.0 %)" in text and "**no**" in text and "90.9 / 91.2" in text
+    failed = {"rotor": "fmu", "speed_kt": 80.0, "failed": "no trim at 80 kt"}
+    assert tt.compare(fg, failed) is None  # a failed trim is a row of its own, not a number
+    rows.append({"speed_kt": 80.0, "fgrotor": fg, "fgrotor_e0": fg, "fmu": failed, "difference": None,
+                 "difference_e0": None})  # fmt: skip
+    assert "| 80 | no trim (the rotor FMU) |" in tt.markdown(rows)
     doc = tmp_path / "bridge.md"
     doc.write_text(f"a\n{tt.BEGIN}\nold\n{tt.END}\nb\n")
     tt.write_doc(doc, text)
