@@ -89,13 +89,13 @@ def trim_table(speeds=SPEEDS_KT, odd: int = 12, even: int | None = 8, fmu_cache:
     """Both rotors' trims at each speed and their differences: one row per speed.  The first speed's trims start from
     the trim's default (as ``rotor-inflow sim`` does), each later one from the same rotor's at the speed before."""
     rows: list[dict] = []
+    last: dict[str, dict] = {}  # each kind's last trim that converged: the next speed starts from it (a sweep)
     for v in speeds:
-        last = rows[-1] if rows else {}
         row: dict = {"speed_kt": v}
         for kind, rotor, e in (("fgrotor", "fgrotor", None), ("fgrotor_e0", "fgrotor", 0.0), ("fmu", "fmu", None)):
-            start = last.get(kind)  # from the same rotor's trim at the previous speed (a sweep), if it trimmed
-            row[kind] = _trim_or_failure(rotor, v, odd, even, fmu_cache, progress, e,
-                                         start if start and "failed" not in start else None)  # fmt: skip
+            row[kind] = _trim_or_failure(rotor, v, odd, even, fmu_cache, progress, e, last.get(kind))
+            if "failed" not in row[kind]:
+                last[kind] = row[kind]
             print(f"trim-table: {v:g} kt, {kind}: " + (row[kind]["failed"] if "failed" in row[kind] else
                   f"{row[kind]['iterations']} iterations"), file=sys.stderr)  # fmt: skip
         row["difference"] = compare(row["fgrotor"], row["fmu"])
