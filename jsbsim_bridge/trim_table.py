@@ -105,13 +105,26 @@ def trim_table(speeds=SPEEDS_KT, odd: int = 12, even: int | None = 8, fmu_cache:
 
 
 def _trim_or_failure(rotor, v, odd, even, fmu_cache, progress, hinge_offset_ft, start) -> dict:
-    """``trim_point``'s row, or ``{"failed": the trim's message}`` when there is no trim (shown in the table)."""
+    """``trim_point``'s row, or ``{"failed": the trim's message}`` when there is no trim (shown in the table).  A trim
+    that fails from the previous speed's is tried once more through the speed halfway (a continuation step of half
+    the size, the usual cure when the step between speeds leaves Newton's basin); ``halfway_kt`` records it."""
     from .trim import TrimError
 
+    def point(speed, x):
+        return trim_point(rotor, speed, odd, even, fmu_cache, progress, hinge_offset_ft=hinge_offset_ft, start=x)
+
     try:
-        return trim_point(rotor, v, odd, even, fmu_cache, progress, hinge_offset_ft=hinge_offset_ft, start=start)
+        return point(v, start)
     except TrimError as exc:
-        return {"rotor": rotor, "speed_kt": v, "failed": str(exc)}
+        if start is None:
+            return {"rotor": rotor, "speed_kt": v, "failed": str(exc)}
+        first = str(exc)
+    half = 0.5 * (start["speed_kt"] + v)
+    try:
+        row = point(v, point(half, start))
+    except TrimError as exc:
+        return {"rotor": rotor, "speed_kt": v, "failed": f"{first}; through {half:g} kt: {exc}"}
+    return {**row, "halfway_kt": half}
 
 
 def markdown(rows: list[dict]) -> str:
