@@ -146,6 +146,36 @@ one (fmu/runtime/rotor.c, its oracle `rotor_inflow_fmu.rotor_reference.Reference
 The coupling is explicit and first order in h: the blades see the inflow of the step's start, the inflow sees the
 step's own loads (no frame lag, no averaging window beyond the step).
 
+## The inflow's refreshes
+
+The inflow's step solves its stages with an LU of the stage matrices made at an earlier step and one refinement,
+and takes λ_m from a mean-inflow row extrapolated in X (docs/theory.md §12.5-12.6, `inflow_core.stepper`); both
+are made afresh every `refresh_steps` internal steps, and sooner when the coefficients move (V_T, V_m or h by 5 %,
+`ROTOR_STAGE_MAX_CHANGE`, X by 0.05; the row when X moves by 0.02).  The refinement's error is O(ε²), ε the
+coefficients' change since the LU, and that change is the flight's and the blades' N_b/rev loads' over the interval,
+whatever the step: so the rotor FMU's interval is one of time, at most 8/120 s (`ROTOR_REFRESH_S`: the 8 steps of
+1/120 s at which the 5 % bound was measured), the largest divisor in [8, 8/120 s / h] of the steps of a revolution
+of the initialisation's march, so that its schedule repeats every revolution (a periodic state is then periodic to
+rounding), else the most steps within 8/120 s, and never fewer than 8 (`rotor_tables.rotor_refresh_steps`): the
+AH-1S's is 62 steps at 1 ms, 15 at 1/240 s and 8 at 1/120 s (`FmuSpec.refresh_steps` sets another).
+
+Against an LU and a row at every step (`python -m bench.refresh_accuracy`: the AH-1S at (12, 8); the largest
+difference over the C host's 5 s `--rotor` manoeuvre, bench/host3.c, and over 2 s of hover at the hover trim, of
+the λ's over the peak of λ_0 and of the thrust and the shaft power over theirs; the hover trim's collective in % of
+its travel and its power in %):
+
+| step | refreshed every | manoeuvre: λ, thrust, power | hover: λ, thrust, power | trim: θ_0 [% travel], power [%] |
+|---|---|---|---|---|
+| 1 ms | 8 steps | 0.00029, 6.2e-05, 6.8e-05 | 1e-12, 1.1e-12, 2.7e-13 | -1.3e-12, -1.6e-11 |
+| 1 ms | 62 steps (the rule) | 0.00091, 0.00028, 0.00037 | 2.4e-12, 4.7e-12, 2.8e-12 | -1.7e-11, -1e-10 |
+| 1/240 s | 8 steps | 0.00063, 0.00016, 0.00049 | 4.9e-12, 1.1e-11, 5.6e-12 | -1.8e-11, -1e-10 |
+| 1/240 s | 15 steps (the rule) | 0.00063, 0.00016, 0.00053 | 1e-11, 3.1e-11, 1.5e-11 | -1.3e-11, -7e-11 |
+
+The hover, whose skew X stays 0, differs by rounding alone.  Beside the coupling's first-order error (the hover
+trim's collective and power against the limit h → 0, `bench.rotor_bench`, docs/performance.md: percents at 1 ms)
+and the core's own (2 % of the states' peak at Ω·h = 0.28, `inflow_core.stepper`) these are small; the rule makes
+the C host's 120 Hz frame of nine 1 ms steps about twice as fast (`make bench`, docs/performance.md).
+
 ## Initialisation: the periodic steady state
 
 Leaving initialisation mode (and any read in it) gives the periodic steady state of the blades and the inflow for

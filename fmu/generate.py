@@ -25,10 +25,11 @@ from inflow_core.stepper import (
     GAMMA_SDIRK,
     STAGE_MAX_CHANGE,
     STAGE_REFRESH,
+    check_refresh_steps,
     check_stage_max_change,
 )
 
-from .rotor_tables import check_rotor, rotor_constants, rotor_tables
+from .rotor_tables import check_rotor, rotor_constants, rotor_refresh_steps, rotor_tables
 from .variables import (  # noqa: F401 (VR, VR_PROBE0 and tau_names are re-exported: the tests and tools read them here)
     MAX_BLADE_STATIONS,
     MAX_BLADES,
@@ -102,6 +103,10 @@ class FmuSpec:
     #: the core's refactorisation bound (stepper.FixedStepCore); None: STAGE_MAX_CHANGE, or ROTOR_STAGE_MAX_CHANGE
     #: with a rotor
     stage_max_change: float | None = None
+    #: the steps between the core's periodic refreshes of the stage LU and of the mean-inflow row (stepper.
+    #: FixedStepCore's stage_refresh and consistency_refresh); None: the core's STAGE_REFRESH and CONSISTENCY_REFRESH,
+    #: or with a rotor rotor_tables.rotor_refresh_steps at the step and the rotor's nominal speed
+    refresh_steps: int | None = None
 
     def __post_init__(self) -> None:
         if self.stage_max_change is None:
@@ -112,6 +117,10 @@ class FmuSpec:
             self._take_rotor()
         elif self.blades is None:
             object.__setattr__(self, "blades", 2)
+        if self.refresh_steps is not None:
+            check_refresh_steps("refresh_steps", self.refresh_steps)
+        elif self.rotor is not None:
+            object.__setattr__(self, "refresh_steps", rotor_refresh_steps(self.step_s, self.default_rotor_speed))
         if self.odd < 1:
             raise InflowConfigError(f"the FMU needs M_o >= 1 (moments), got odd={self.odd}")
         if not (isinstance(self.blades, int) and 0 <= self.blades <= MAX_BLADES):
@@ -177,6 +186,8 @@ class FmuSpec:
             del d["rotor"]  # the inflow FMU's manifest as before
             if self.stage_max_change == STAGE_MAX_CHANGE:
                 del d["stage_max_change"]
+            if self.refresh_steps is None:
+                del d["refresh_steps"]
         d["format"] = "rotor-inflow-fmu/1"
         d["runtime_sha256"] = runtime_hash()  # a change to the C runtime changes the token too
         return d
@@ -344,7 +355,8 @@ def render_config_h(spec: FmuSpec) -> str:
         "MAX_POW": max(c.max_power, s.max_power), "M_MAX": max(m for m, _ in c.states), "I01": c.index_01,
         "I12C": c.states.index((1, 2)) if (1, 2) in c.states else -1,
         "I12S": s.states.index((1, 2)) if (1, 2) in s.states else -1,
-        "CONSISTENCY_REFRESH": CONSISTENCY_REFRESH, "STAGE_REFRESH": STAGE_REFRESH,
+        "CONSISTENCY_REFRESH": spec.refresh_steps or CONSISTENCY_REFRESH,
+        "STAGE_REFRESH": spec.refresh_steps or STAGE_REFRESH,
         "MAX_STEPS_PER_CALL": MAX_STEPS_PER_CALL, "NB": spec.blades, "NR": spec.blade_stations if spec.blades else 0,
         "ROTOR": int(spec.rotor is not None),
     }  # fmt: skip

@@ -75,7 +75,8 @@ class ReferenceFmu:
     def __init__(self, spec: FmuSpec, rotation_sense: float = 1.0) -> None:
         self.spec = spec
         self.model = FiniteStateModel(spec.odd, spec.even)
-        self.core = FixedStepCore(self.model, 1.0, stage_max_change=spec.stage_max_change)  # h is given per step: Ω dt
+        self.core = FixedStepCore(self.model, 1.0, stage_max_change=spec.stage_max_change,  # h is given per step: Ω dt
+                                  stage_refresh=spec.refresh_steps, consistency_refresh=spec.refresh_steps)  # fmt: skip
         self.points = output_points(spec)
         self.fmap = FieldMap(self.model, self.points, downstream=False)
         self.map_nh = self.fmap._stacked @ self.model.alpha_from_nh()  # the field from M_NH α (generate.tables)

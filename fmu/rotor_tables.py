@@ -14,6 +14,7 @@ blades to the inflow in every internal step (fmu/runtime/rotor.c):
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -21,6 +22,28 @@ from inflow_core.errors import InflowConfigError
 from inflow_core.model import FiniteStateModel
 from inflow_core.outputs import FieldMap
 from inflow_core.rotor.description import RotorDescription
+from inflow_core.stepper import STAGE_REFRESH
+
+#: [s] the rotor FMU's time between the periodic refreshes of the stage LU and of the mean-inflow row
+#: (inflow_core.stepper): STAGE_REFRESH steps of the 1/120 s step at which ROTOR_STAGE_MAX_CHANGE was measured.  The
+#: refinement's error is O(ε²), ε the coefficients' change since the refresh (X, V: set by the flight and the blades'
+#: Nb/rev loads over that time, not by the step), so an interval of time keeps ε at any step; a count of steps
+#: would refresh 8.3 times as often at 1 ms for nothing.  Its accuracy against an LU every step: docs/rotor_fmu.md
+ROTOR_REFRESH_S = STAGE_REFRESH / 120.0
+
+
+def rotor_refresh_steps(step_s: float, rotor_speed: float) -> int:
+    """The rotor FMU's refresh interval [steps] (``FmuSpec.refresh_steps``): the largest divisor in
+    [STAGE_REFRESH, ROTOR_REFRESH_S / step_s] of the steps of a revolution at ``rotor_speed`` [rad/s] in the
+    initialisation's march (ceil(T / h − 10⁻⁹), rotor.c), so that its schedule repeats every revolution and a
+    periodic state is periodic to rounding (the march, jsbsim_bridge.validate_rotor); without such a divisor
+    ROTOR_REFRESH_S / step_s itself, and never fewer than STAGE_REFRESH steps (a step past 1/120 s)."""
+    if not (math.isfinite(step_s) and step_s > 0 and math.isfinite(rotor_speed) and rotor_speed > 0):
+        raise InflowConfigError(f"step_s = {step_s!r} s and rotor_speed = {rotor_speed!r} rad/s must be finite and > 0")
+    most = max(STAGE_REFRESH, math.floor(ROTOR_REFRESH_S / step_s + 1e-9))
+    revolution = math.ceil(2.0 * math.pi / rotor_speed / step_s - 1e-9)
+    divisors = [d for d in range(STAGE_REFRESH, most + 1) if revolution % d == 0]
+    return divisors[-1] if divisors else most
 
 
 def check_rotor(rotor: RotorDescription) -> None:

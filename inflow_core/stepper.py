@@ -38,7 +38,7 @@ from .ground import ground_geometry
 from .model import MEAN_INFLOW_GAIN, FiniteStateModel, FlowCoefficients, check_matrix
 from .vrs import check_vrs, vrs_flow
 
-__all__ = ["GAMMA_SDIRK", "CoreState", "FixedStepCore", "check_stage_max_change"]
+__all__ = ["GAMMA_SDIRK", "CoreState", "FixedStepCore", "check_refresh_steps", "check_stage_max_change"]
 
 
 def _vector(name: str, value, size: int) -> np.ndarray:
@@ -77,6 +77,13 @@ def check_stage_max_change(value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not (0.0 <= value <= 1.0):
         raise InflowConfigError(f"stage_max_change must be a number in [0, 1], got {value!r}")
     return float(value)
+
+
+def check_refresh_steps(name: str, value) -> int:
+    """A refresh interval of FixedStepCore (stage_refresh, consistency_refresh): a whole number of steps >= 1."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise InflowConfigError(f"{name} must be a whole number of steps >= 1, got {value!r}")
+    return value
 
 
 @dataclass
@@ -160,16 +167,24 @@ class FixedStepCore:
     ``vrs`` (rotor mode): the mass-flow law, None for momentum theory or one of ``inflow_core.vrs.VRS_MODELS``
     (Johnson's empirical curve through the vortex-ring state, docs/theory.md §7.6).  The ground is a per-step input
     (``step``'s ground_height and ground_normal, docs/theory.md §7.5).
-    ``stage_max_change``: the coefficient move that forces a new LU of the stage matrices before STAGE_REFRESH
-    steps (module docstring; 0: an LU whenever they change).  ``factorisations`` counts the LUs made (a diagnostic,
-    not part of the state).
+    ``stage_max_change``: the coefficient move that forces a new LU of the stage matrices before ``stage_refresh``
+    steps (module docstring; 0: an LU whenever they change).  ``stage_refresh`` and ``consistency_refresh``: the
+    steps between the periodic refreshes of the stage LU and of the mean-inflow row (None: STAGE_REFRESH and
+    CONSISTENCY_REFRESH; the rotor FMU sets them from its step, rotor_inflow_fmu.generate.rotor_refresh_steps).
+    ``factorisations`` counts the LUs made (a diagnostic, not part of the state).
     """
 
     def __init__(self, model: FiniteStateModel, dt: float, mode: str = "rotor", skew_rad: float = 0.0,
-                 vrs: str | None = None, stage_max_change: float = STAGE_MAX_CHANGE) -> None:  # fmt: skip
+                 vrs: str | None = None, stage_max_change: float = STAGE_MAX_CHANGE, stage_refresh: int | None = None,
+                 consistency_refresh: int | None = None) -> None:  # fmt: skip
         if not (math.isfinite(dt) and dt > 0):
             raise InflowConfigError(f"step dt must be finite and > 0, got {dt!r}")
         self.stage_max_change = check_stage_max_change(stage_max_change)
+        # the module's constants read here, not at import: a test may set them
+        stage_refresh = STAGE_REFRESH if stage_refresh is None else stage_refresh
+        consistency_refresh = CONSISTENCY_REFRESH if consistency_refresh is None else consistency_refresh
+        self.stage_refresh = check_refresh_steps("stage_refresh", stage_refresh)
+        self.consistency_refresh = check_refresh_steps("consistency_refresh", consistency_refresh)
         self.factorisations = 0
         if mode not in ("rotor", "linear"):
             raise InflowConfigError(f"mode must be 'rotor' or 'linear', got {mode!r}")
@@ -268,8 +283,8 @@ class FixedStepCore:
         key = (flow.X, flow.V_T, flow.V_m, h)
         gh = GAMMA_SDIRK * h
         L_cos = None  # L(X) of the cosine set when this step forms it (a refresh), shared with the mean-inflow row
-        if stage[0] is None or (stage[0][0] != key and (st.steps % STAGE_REFRESH == 0
-                                                        or _moved(stage[0][0], key, self.stage_max_change))):
+        if stage[0] is None or (stage[0][0] != key and (st.steps % self.stage_refresh == 0
+                                                        or _moved(stage[0][0], key, self.stage_max_change))):  # fmt: skip
             self.factorisations += 1
             L_cos = self.model.cos.influence(flow.X)
             stage = [None if s.size == 0 else self._factorise(s, flow, h, L_cos if k == 0 else s.influence(flow.X))
@@ -306,7 +321,7 @@ class FixedStepCore:
                 lf_mean = lambda_f + lam_g_new
         row, drow, row_x = st.consistency_row, st.consistency_drow, st.consistency_x
         if self.mode == "rotor":  # the cosine set always holds (0, 1)
-            if row is None or st.steps % CONSISTENCY_REFRESH == 0 or abs(flow.X - row_x) > CONSISTENCY_MAX_DX:
+            if row is None or st.steps % self.consistency_refresh == 0 or abs(flow.X - row_x) > CONSISTENCY_MAX_DX:
                 row, drow = self._mean_inflow_rows(self.model.cos.influence(flow.X) if L_cos is None else L_cos, flow.X)
                 row_x = flow.X
             g = new_nh[0][: self.model.cos.n_odd]  # (M_NH α_c)_odd

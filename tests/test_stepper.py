@@ -343,6 +343,32 @@ def test_stage_max_change_out_of_range_is_refused_by_name(bad):
         FixedStepCore(MODEL_SMALL, 0.1, stage_max_change=bad)
 
 
+@pytest.mark.parametrize("name", ["stage_refresh", "consistency_refresh"])
+@pytest.mark.parametrize("bad", [0, -3, 2.0, "8", True])
+def test_refresh_intervals_out_of_range_are_refused_by_name(name, bad):
+    with pytest.raises(InflowConfigError, match=f"{name} must be a whole number of steps >= 1, got {bad!r}"):
+        FixedStepCore(MODEL_SMALL, 0.1, **{name: bad})
+
+
+def test_a_settled_trim_refactorises_on_the_cores_own_refresh_interval(monkeypatch):
+    """``stage_refresh`` and ``consistency_refresh`` replace the module's counts: in a settled trim (the coefficients
+    move by rounding only) the LUs and the mean-inflow rows come at multiples of the core's interval, 5 here."""
+    m = MODEL_SMALL
+    tau = m.tau_from_rotor_coefficients(0.007, 2e-4, -1e-4)
+    core = FixedStepCore(m, 0.25, stage_refresh=5, consistency_refresh=5)
+    core.initialize_steady(*tau, 0.2, 0.02)
+    lus, rows = [], []
+    real_lu, real_rows = FixedStepCore._factorise, FixedStepCore._mean_inflow_rows
+    monkeypatch.setattr(FixedStepCore, "_factorise",
+                        staticmethod(lambda *a: lus.append(core.state.steps) or real_lu(*a)))  # fmt: skip
+    monkeypatch.setattr(FixedStepCore, "_mean_inflow_rows",
+                        lambda self, *a: rows.append(self.state.steps) or real_rows(self, *a))  # fmt: skip
+    for _ in range(30):
+        core.step(*tau, 0.2, 0.02)
+    assert lus[:2] == [0, 0] and all(k % 5 == 0 for k in lus)
+    assert rows[0] == 0 and all(k % 5 == 0 for k in rows) and len(rows) > 1
+
+
 def _periodic_load_errors(stage_max_change: float, steps_h=(0.4, 0.2, 0.1, 0.05)):
     """Near hover (μ = 0.05), a 2/rev C_T of 60 % of its mean and 2/rev moments (the blades' loads, which move V_m
     by more than STAGE_MAX_CHANGE in a step at Ω·dt ≥ 0.2), τ at each step's midpoint: the states' error at t = 8
