@@ -62,7 +62,8 @@ typedef struct {
      * A failed doStep restores the MODEL_PREFIX bytes before it (the samples its good steps wrote stay unread
      * unless a delay reaches back the whole history: FMI asks for a reset or a set state after an error anyway) */
     double hist_x[WAKE_LEVELS * (N_C + N_S)], hist_tau[WAKE_LEVELS * (N_C + N_S)];
-    /* the last step's influence matrices L(X) per set, for the wake's adjoint: used only where l_cache_x equals
+    /* the transposed influence matrices L(X)^T per set of the last refresh, for the wake's adjoint (which takes L by
+     * columns): used only where l_cache_x equals
      * the outputs' X (L is a function of X alone), so a stale cache after a failed doStep is never used wrongly */
     double l_cache_c[N_C * N_C], l_cache_s[(N_S > 0 ? N_S : 1) * (N_S > 0 ? N_S : 1)], l_cache_x;
     int l_cache_valid;

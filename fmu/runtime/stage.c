@@ -124,7 +124,10 @@ int factorise(ModelData *m, const Flow *f, double h, const double *key, double *
         if (n == 0) continue;
         influence(&t, f->x, L, 0);
         if (k == 0) memcpy(l_cos, L, sizeof(double) * n * n);
-        if (N_WAKE > 0) memcpy(k == 0 ? m->l_cache_c : m->l_cache_s, L, sizeof(double) * n * n);
+        if (N_WAKE > 0) {   /* L^T: the wake's adjoint takes L by columns */
+            double *lt = k == 0 ? m->l_cache_c : m->l_cache_s;
+            for (i = 0; i < n; i++) for (j = 0; j < n; j++) lt[j * n + i] = L[i * n + j];
+        }
         for (i = 0; i < n; i++) ghv[i] = (GAMMA_SDIRK * h) * (i == t.i01 ? f->v_t : f->v_m);
         /* L + D (gamma h V), D sparse (the numpy core rounds it the same way) */
         memcpy(S, L, sizeof(double) * n * n);

@@ -3,7 +3,7 @@
 #include <math.h>
 #include <string.h>
 
-#include "model_internal.h"
+#include "linalg.h"
 
 /* ---------------------------------------------------------------------------------------------------------- */
 /* wake probes below the disk: the adjoint theorem with delays (rotor_inflow_fmu.wake_tables, docs/theory.md §5.1-5.2)   */
@@ -42,8 +42,9 @@ void wake_fill(ModelData *m)
 #if N_WAKE > 0
 /* the quasi-steady adjoint states of loads given in the hub axes of the model orientation, in the hub frame, as
  * M_NH Lambda = L(X) V^-1 S tau per set, in the wind frame (docs/theory.md §5.2; inflow_core.wake.RotorWake._adjoint): the
- * wake tables act on M_NH-products */
-static void adjoint_hub(const ModelData *m, const double *L_c, const double *L_s, const double *tau_hm, double *out)
+ * wake tables act on M_NH-products.  Lt_c, Lt_s: L(X)^T per set (its columns contiguous) */
+LANE_CLONES
+static void adjoint_hub(const ModelData *m, const double *Lt_c, const double *Lt_s, const double *tau_hm, double *out)
 {
     double w[N_ALL], z[N_MAX], lam[N_ALL];
     int k, i;
@@ -53,15 +54,19 @@ static void adjoint_hub(const ModelData *m, const double *L_c, const double *L_s
         SetTables t;
         set_tables(k, &t);
         if (t.n == 0) continue;
-        const double *L = k == 0 ? L_c : L_s;
+        const double *Lt = k == 0 ? Lt_c : Lt_s;
+        double *y = lam + k * N_C;
         int r, c;
         for (i = 0; i < t.n; i++) z[i] = t.s[i] * w[k * N_C + i] / (i == t.i01 ? m->v_t : m->v_m);
         /* L z by the columns of z's nonzeros: loads sit on the odd states, mostly on three of them (thrust and hub
-         * moments) unless the tau input is used; zero columns add exact zeros (the sum differs only in its order) */
-        memset(lam + k * N_C, 0, sizeof(double) * t.n);
+         * moments) unless the tau input is used; zero columns add exact zeros (the sum differs only in its order).
+         * Each column is a row of L^T: every element's sum in column order, the elements in vector lanes */
+        memset(y, 0, sizeof(double) * t.n);
         for (c = 0; c < t.n; c++) {
-            if (z[c] == 0.0) continue;
-            for (r = 0; r < t.n; r++) lam[k * N_C + r] += L[r * t.n + c] * z[c];
+            const double *col = Lt + (size_t)c * t.n;
+            double zc = z[c];
+            if (zc == 0.0) continue;
+            for (r = 0; r < t.n; r++) y[r] += col[r] * zc;
         }
     }
     hub_states(m, lam, out);
@@ -137,24 +142,56 @@ static double pchip_stencil(const double y[4][4], int has0, int has3, double fc,
 #endif
 
 #if N_WAKE > 0
+/* *out[k] += rows[k] . x for the n rows of N_ALL entries, each sum in four lanes (element s in lane s mod 4, the
+ * lanes added as dot4 adds them) and four rows at a time: the sixteen chains of additions overlap and fill the
+ * vector units (one serial sum would wait on every addition's latency); the order is the code's, so every clone
+ * gives the same bits */
+#define WAKE_LANES 4
+LANE_CLONES
+static void wake_rows_dot(int n, const double *const *rows, const double *x, double *const *out)
+{
+    int k = 0, s, l, q;
+    for (; k < n; k += 4) {
+        int nq = n - k < 4 ? n - k : 4;
+        double acc[4][WAKE_LANES] = {{0.0}};
+        for (s = 0; s + WAKE_LANES <= N_ALL; s += WAKE_LANES)
+            for (q = 0; q < 4; q++) {
+                const double *r = rows[k + (q < nq ? q : 0)] + s;
+                for (l = 0; l < WAKE_LANES; l++) acc[q][l] += r[l] * x[s + l];
+            }
+        for (q = 0; q < nq; q++) {
+            const double *r = rows[k + q];
+            for (l = 0; s + l < N_ALL; l++) acc[q][l] += r[s + l] * x[s + l];   /* the tail past the last whole block */
+            *out[k + q] += (acc[q][0] + acc[q][1]) + (acc[q][2] + acc[q][3]);
+        }
+    }
+}
+
 /* v(a) = v_F(b+, t - T) + v*_F(c+, t - T) - v*_F(d, t) at every wake probe, hub frame [m/s]; each term with the
  * high-skew downstream solution (rows 6-11 of T_WAKE_ROWS; the groups of wake_tables.WAKE_GROUPS) */
 void wake_outputs(ModelData *m, const double *hub_nh, double scale)
 {
     static const int row_lo[8] = {0, 3, 6, 7, 8, 9, 10, 11}, row_hi[8] = {3, 6, 7, 8, 9, 10, 11, 12};
     static const int adjoint_src[8] = {0, 1, 0, 1, 1, 0, 1, 0};
-    double L_c_buf[N_C * N_C], L_s_buf[N_MAX * N_MAX], lam_now[N_ALL], vec[N_ALL], td[N_ALL];
-    const double *L_c = L_c_buf, *L_s = L_s_buf;
+    double L_buf[N_MAX * N_MAX], L_c_buf[N_C * N_C], L_s_buf[N_MAX * N_MAX], lam_now[N_ALL], vec[N_ALL], td[N_ALL];
+    const double *L_c = L_c_buf, *L_s = L_s_buf;   /* L(X)^T per set (adjoint_hub) */
     double chi = m->skew, sin_chi = sin(m->skew), bh, u, fc, fb, to_s;
-    int p, i, j, k, g, r, s, a, b, has0, has3;
+    int p, i, j, k, g, r, s, a, b, has0, has3, n_dot;
     size_t node[4][4];
+    const double *dot_rows[16 * 3];
+    double *dot_out[16 * 3];
     SetTables t;
-    if (m->l_cache_valid && m->l_cache_x == m->skew_x) {  /* the last step's L: the same X, the same matrices */
+    if (m->l_cache_valid && m->l_cache_x == m->skew_x) {  /* the last refresh's L: the same X, the same matrices */
         L_c = m->l_cache_c;
         L_s = m->l_cache_s;
     } else {
-        set_tables(0, &t); influence(&t, m->skew_x, L_c_buf, 0);
-        if (N_S > 0) { set_tables(1, &t); influence(&t, m->skew_x, L_s_buf, 0); }
+        for (k = 0; k < 2; k++) {
+            double *lt = k == 0 ? L_c_buf : L_s_buf;
+            set_tables(k, &t);
+            if (t.n == 0) continue;
+            influence(&t, m->skew_x, L_buf, 0);
+            for (i = 0; i < t.n; i++) for (j = 0; j < t.n; j++) lt[j * t.n + i] = L_buf[i * t.n + j];
+        }
     }
     adjoint_hub(m, L_c, L_s, m->tau_hub, lam_now);
     if (chi > WAKE_CHI_MAX) { chi = WAKE_CHI_MAX; m->clamp_count++; }   /* skew held at the tables' last node */
@@ -204,19 +241,20 @@ void wake_outputs(ModelData *m, const double *hub_nh, double scale)
             } else {
                 wake_delayed(m, hub_nh, m->hist_x, back, vec);
             }
-            /* the group's rows at every node of the stencil, on the same delayed vector */
+            /* the group's rows at every node of the stencil, on the same delayed vector: listed, then their dot
+             * products four at a time (wake_rows_dot) */
+            n_dot = 0;
             for (a = 0; a < 4; a++) {
                 if ((a == 0 && !has0) || (a == 3 && !has3)) continue;
                 for (b = 0; b < 4; b++) {
                     const double *rows = T_WAKE_ROWS + node[a][b] * (size_t)(WAKE_ROWS * N_ALL);
                     for (r = row_lo[g]; r < row_hi[g]; r++) {
-                        const double *row = rows + (size_t)r * N_ALL;
-                        double acc = 0.0;
-                        for (s = 0; s < N_ALL; s++) acc += row[s] * vec[s];
-                        vn[r < 6 ? r % 3 : 2][a][b] += acc;
+                        dot_rows[n_dot] = rows + (size_t)r * N_ALL;
+                        dot_out[n_dot++] = &vn[r < 6 ? r % 3 : 2][a][b];
                     }
                 }
             }
+            wake_rows_dot(n_dot, dot_rows, vec, dot_out);
         }
         for (k = 0; k < 3; k++) v[k] = pchip_stencil((const double (*)[4])vn[k], has0, has3, fc, fb);
         m->clamp_count += held;  /* once per probe and step */
