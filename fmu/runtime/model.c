@@ -102,7 +102,8 @@ static void loads(const ModelData *m, const Nondim *d, const double *extra, doub
     for (i = 0; i < N_TAU; i++) given[T_TAU_SLOT[i]] = m->tau_in[i];
     blade_tau(m, given);
     if (extra) for (i = 0; i < N_TAU; i++) given[T_TAU_SLOT[i]] += extra[i];
-    rotate_states(given, wind, d->beta);
+    if (d->beta == m->beta) rotate_by_beta(m, given, wind, 1);
+    else rotate_states(given, wind, d->beta);
     for (i = 0; i < N_ALL; i++) tau[i] += wind[i];
 }
 
@@ -133,6 +134,25 @@ void rotate_states(const double *in, double *out, double delta)
     double cm[M_MAX + 1], sm[M_MAX + 1];   /* formed once per harmonic */
     harmonic_trig(delta, cm, sm);
     rotate_states_by(in, out, cm, sm);
+}
+
+/* cos and sin of -m beta and m beta at the states' wind azimuth, formed once per azimuth: the wind turns rarely, and
+ * the rotations of a step and of the outputs would call them a thousand times a 120 Hz frame */
+static void beta_trig(ModelData *m)
+{
+    if (m->out_trig_valid && m->out_trig_beta == m->beta) return;
+    harmonic_trig(-m->beta, m->out_cm, m->out_sm);
+    harmonic_trig(m->beta, m->in_cm, m->in_sm);
+    m->out_trig_beta = m->beta;
+    m->out_trig_valid = 1;
+}
+
+void rotate_by_beta(const ModelData *m, const double *in, double *out, int to_wind)
+{
+    if (m->out_trig_valid && m->out_trig_beta == m->beta)   /* the same cos and sin as rotate_states: the same bits */
+        rotate_states_by(in, out, to_wind ? m->in_cm : m->out_cm, to_wind ? m->in_sm : m->out_sm);
+    else
+        rotate_states(in, out, to_wind ? m->beta : -m->beta);
 }
 
 /* ---------------------------------------------------------------------------------------------------------- */
@@ -404,13 +424,14 @@ int model_step_loads(ModelData *m, double dt, const double *extra, char *msg, in
         memcpy(m->nh, rotated, sizeof(rotated));
         m->beta = d.beta;
     }
+    beta_trig(m);
     loads(m, &d, extra, tau);
     m->mu = d.mu; m->lambda_f = d.lambda_f;
     if (core_step(m, tau, d.mu, d.lambda_f, m->rotor_speed * dt, msg, len)) return -1;
     if (N_WAKE > 0) {   /* the loads in hub axes: the wake's adjoint terms; a sample every WAKE_SAMPLE_S */
         double after_x[N_ALL], excess;
         int i;
-        rotate_states(tau, m->tau_hub, -m->beta);
+        rotate_by_beta(m, tau, m->tau_hub, 0);
         m->since_sample += dt;
         excess = m->since_sample - WAKE_SAMPLE_S;
         if (excess >= -SAMPLE_SNAP) {
@@ -459,11 +480,7 @@ void model_outputs(ModelData *m)
     double hub_nh[N_ALL], lam[MAP_NH_W], field[MAP_FIELD_W], lam_scale = m->rotor_speed * m->radius;
     double sin_chi = sin(m->skew), cb = cos(m->beta), sb = sin(m->beta);
     int i;
-    if (!m->out_trig_valid || m->out_trig_beta != m->beta) {   /* cos, sin of -m beta: the wind turns rarely */
-        harmonic_trig(-m->beta, m->out_cm, m->out_sm);
-        m->out_trig_beta = m->beta;
-        m->out_trig_valid = 1;
-    }
+    beta_trig(m);
     rotate_states_by(m->nh, hub_nh, m->out_cm, m->out_sm);   /* M_NH alpha, wind frame -> hub frame (model orientation) */
     /* Pitt-Peters coefficients in the rotor's own azimuth, hub-fixed (Model.pitt_peters_inflow): M_NH alpha */
     m->lambda_0 = sqrt(3.0) * hub_nh[I01];

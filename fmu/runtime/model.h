@@ -81,8 +81,9 @@ typedef struct {
      * each, and solve that set's stages through the LU meanwhile (model.c: make_pending_tables) */
     double stage_lu[2][N_MAX * N_MAX];
     int stage_piv[2][N_MAX], stage_pending[2];
-    /* cos and sin of -m beta for the outputs' rotation to the hub, at beta = out_trig_beta (a cache) */
-    double out_cm[M_MAX + 1], out_sm[M_MAX + 1], out_trig_beta;
+    /* cos and sin of -m beta (to the hub) and of m beta (to the wind) at beta = out_trig_beta, for the rotations
+     * of every step and output (a cache: model.c, beta_trig) */
+    double out_cm[M_MAX + 1], out_sm[M_MAX + 1], in_cm[M_MAX + 1], in_sm[M_MAX + 1], out_trig_beta;
     int out_trig_valid;
 } ModelData;
 

@@ -48,6 +48,9 @@ void advance_set(const ModelData *m, int k, const SetTables *t, const double *ta
                  double dx, int exact, double *nh_new);
 /* the same field seen from an azimuth origin moved by delta (psi' = psi + delta) */
 void rotate_states(const double *in, double *out, double delta);
+/* rotate_states by m->beta (to_wind: hub -> wind) or by -m->beta (wind -> hub), through the cache of m's cos and sin
+ * where it is current (model.c: beta_trig) */
+void rotate_by_beta(const ModelData *m, const double *in, double *out, int to_wind);
 /* the MD weight of the blend at a hub point (x, y) with spheroidal eta (docs/theory.md §4.5); cb, sb: cos and sin of the
  * wind azimuth m->beta, computed once per output evaluation by the caller */
 double md_weight(const ModelData *m, double x, double y, double eta, double sin_chi, double cb, double sb);

@@ -102,7 +102,7 @@ static int coupled_step(ModelData *m, double dt, RotorBladeLoads *out, char *msg
     RotorBladeInputs in;
     RotorBladeState st = m->blades;
     if (check_inputs(m, msg, len)) return -1;
-    rotate_states(m->nh, hub, -m->beta);   /* M_NH alpha, wind frame -> the rotor's own azimuth, hub-fixed */
+    rotate_by_beta(m, m->nh, hub, 0);   /* M_NH alpha, wind frame -> the rotor's own azimuth, hub-fixed */
     rotor_inflow_harmonics(&RC, hub, m->rotor_speed * m->radius, w_cos, w_sin);
     blade_inputs(m, &in);
     if (rotor_blades_step(&RC, &st, &in, dt, w_cos, w_sin, out, tau, msg, len)) return -1;

@@ -12,7 +12,7 @@
 static void hub_states(const ModelData *m, const double *wind, double *hub)
 {
     int i;
-    rotate_states(wind, hub, -m->beta);
+    rotate_by_beta(m, wind, hub, 0);
     if (m->rotation_sense < 0) for (i = 0; i < N_S; i++) hub[N_C + i] = -hub[N_C + i];
 }
 
@@ -48,7 +48,7 @@ static void adjoint_hub(const ModelData *m, const double *Lt_c, const double *Lt
 {
     double w[N_ALL], z[N_MAX], lam[N_ALL];
     int k, i;
-    rotate_states(tau_hm, w, m->beta);
+    rotate_by_beta(m, tau_hm, w, 1);
     memset(lam, 0, sizeof(lam));
     for (k = 0; k < 2; k++) {
         SetTables t;
