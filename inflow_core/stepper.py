@@ -10,8 +10,9 @@ from Ω·dt = 0.01 to 1.5 and beyond.  Explicit Euler would need Ω·dt·50 V_m 
 Each stage solves, in the W = L⁻¹ M_NH α variables of ``model``, A W_i = r_i with the stage matrix
 A = L + γ h D V, so L is never inverted and A is formed elementwise from Γ.  Factorising A every step is what
 dominated the step (two LAPACK LUs, 52 of 142 µs for (12, 8)), and A moves little from step to step.  So A is
-factorised only every STAGE_REFRESH steps, or sooner when a coefficient (X, V_T, V_m, h) has moved by more than
-STAGE_MAX_CHANGE since; in between, each stage is solved with that factorisation A₀ and one step of iterative
+factorised only every STAGE_REFRESH steps (the core's ``stage_refresh``: the rotor FMU's is an interval of time,
+rotor_inflow_fmu.rotor_tables.rotor_refresh_steps), or sooner when a coefficient (X, V_T, V_m, h) has moved by more
+than STAGE_MAX_CHANGE since; in between, each stage is solved with that factorisation A₀ and one step of iterative
 refinement against the current A: W = A₀⁻¹r, W += A₀⁻¹(A₀ − A)W, with A₀ − A = (X₀ − X) L'(X₀) + D(γh₀V₀ − γhV)
 (L'(X₀) kept from the factorisation, so L(X) is not formed at all on such a step).  With ε = ‖A₀⁻¹(A − A₀)‖ (≲ the
 relative coefficient change, ≤ STAGE_MAX_CHANGE) the stage error is O(ε²) = O((STAGE_REFRESH·h)²) relative, as is
@@ -283,8 +284,8 @@ class FixedStepCore:
         key = (flow.X, flow.V_T, flow.V_m, h)
         gh = GAMMA_SDIRK * h
         L_cos = None  # L(X) of the cosine set when this step forms it (a refresh), shared with the mean-inflow row
-        if stage[0] is None or (stage[0][0] != key and (st.steps % self.stage_refresh == 0
-                                                        or _moved(stage[0][0], key, self.stage_max_change))):  # fmt: skip
+        due = st.steps % self.stage_refresh == 0
+        if stage[0] is None or (stage[0][0] != key and (due or _moved(stage[0][0], key, self.stage_max_change))):
             self.factorisations += 1
             L_cos = self.model.cos.influence(flow.X)
             stage = [None if s.size == 0 else self._factorise(s, flow, h, L_cos if k == 0 else s.influence(flow.X))
