@@ -117,7 +117,6 @@ def run_bench(quick: bool = False) -> dict:
         "fmu_instance_bytes": instance,
         "quick": quick,
     }
-    figures.update(ground_bench(steps, c_median))
     frame = jsbsim_frame_us(500 if quick else 5000)
     if frame is not None:
         figures["jsbsim_frame_us_median"] = frame["median"]
@@ -126,30 +125,36 @@ def run_bench(quick: bool = False) -> dict:
     return figures
 
 
-def ground_bench(steps: int, plain_c_us: float) -> dict:
-    """The inflow FMU built with the ground (FmuSpec.ground, its build timed: the tables' numpy) from the same C host
-    in the same run as ``run_bench``'s: hub 1 R above level ground (the maps interpolated once, then cached), rising
-    at 2 m/s from 0.5 R (new maps every step), and ground_height 1e4 m (no ground: the step without it)."""
+def ground_bench(steps: int, plain_c_us: float, cache: Path) -> dict:
+    """The (12, 8) inflow FMU built with the ground (FmuSpec.ground; cached in ``cache`` by token: its tables take
+    minutes of numpy), from the C host of ``run_bench``: the hub 1 R above level ground (the maps interpolated once,
+    then cached), rising at 2 m/s from 0.5 R (new maps every step: a takeoff), and ground_height 1e4 m (no ground:
+    the step without it, to the bit).  The three runs interleaved three times, each variant's fastest median kept
+    (the machine is shared); the ratios are to the step without the ground in the same binary and run."""
+    from fmpy import extract
+
+    from jsbsim_bridge.rotor_kinds import cached_fmu
+
     spec = FmuSpec(odd=12, even=8, step_s=1.0 / 120.0, probes=PROBES, ground=True)
+    t0 = time.perf_counter()
+    path = cached_fmu(spec, cache, show_progress=False)
+    build_s = time.perf_counter() - t0
+    r = spec.radius_m
+    variants = {"held": ("--ground", str(r)), "ramp": ("--ground-ramp", str(0.5 * r)), "off": ("--ground", "1e4")}
+    best = dict.fromkeys(variants, math.inf)
     with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        path = build_fmu(spec, Path(tmp) / "ground.fmu")
-        build_s = time.perf_counter() - t0
-        from fmpy import extract
-
-        binary = f"{extract(path)}/binaries/x86_64-linux/rotor_inflow.so"
+        binary = f"{extract(path, Path(tmp) / 'fmu')}/binaries/x86_64-linux/rotor_inflow.so"
         host = compile_host(Path(tmp) / "host3")
-        r = spec.radius_m
-
-        def timed(*extra) -> float:
-            out = subprocess.run([str(host), binary, spec.token(), str(steps), str(spec.step_s), "--time", *extra],
-                                 capture_output=True, text=True, check=True).stdout.split()  # fmt: skip
-            return float(out[1]) / 1e3
-
-        held, ramp, off = timed("--ground", str(r)), timed("--ground-ramp", str(0.5 * r)), timed("--ground", "1e4")
-    return {"ground_fmu_build_s": build_s, "ground_step_c_us_median": held, "ground_ramp_step_c_us_median": ramp,
-            "ground_off_step_c_us_median": off, "ground_step_over_inflow_step": held / plain_c_us,
-            "ground_ramp_step_over_inflow_step": ramp / plain_c_us}  # fmt: skip
+        for _ in range(3):
+            for name, extra in variants.items():
+                out = subprocess.run([str(host), binary, spec.token(), str(steps), str(spec.step_s), "--time",
+                                      *extra], capture_output=True, text=True, check=True).stdout.split()  # fmt: skip
+                best[name] = min(best[name], float(out[1]) / 1e3)
+    return {"ground_fmu_build_or_cache_s": build_s, "ground_step_c_us_median": best["held"],
+            "ground_ramp_step_c_us_median": best["ramp"], "ground_off_step_c_us_median": best["off"],
+            "ground_step_over_no_ground": best["held"] / best["off"],
+            "ground_ramp_step_over_no_ground": best["ramp"] / best["off"],
+            "ground_off_over_inflow_step": best["off"] / plain_c_us}  # fmt: skip
 
 
 def flops_per_step(model, n_grid: int, n_field_probes: int) -> float:
@@ -260,8 +265,9 @@ def full(quick: bool = False, fmu_cache: Path = Path("build") / "fmu") -> dict:
     figures["machine"] = core.pop("machine")
     figures.update(core)
     figures.update(run_bench(quick))
-    if not quick:  # the rotor FMUs with their wake probes take minutes to build (cached after the first run)
+    if not quick:  # the rotor FMUs and the ground's (12, 8) tables take minutes to build (cached after the first run)
         figures.update(rotor(quick, figures.get("jsbsim_frame_us_median"), fmu_cache))
+        figures.update(ground_bench(20000, figures["inflow_step_c_us_median"], fmu_cache))
     figures["exact_vs_finite_state"] = exact_versus_finite_state()
     figures["scaling"] = scaling(quick)
     m = FiniteStateModel(12, 8)

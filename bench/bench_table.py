@@ -12,6 +12,18 @@ def _row(what: str, median, p99, unit: str, note: str) -> str:
     return f"| {what} | {_num(median)} | {_num(p99)} | {unit} | {note} |"
 
 
+def _ground(f: dict) -> list[str]:
+    """The ground's rows (bench.ground_bench; absent with --quick)."""
+    if "ground_step_c_us_median" not in f:
+        return []
+    return [_row("C doStep, ground 1 R below (`--ground`)", f["ground_step_c_us_median"], None, "µs",
+                 f"the same with the ground's image, maps cached: {f['ground_step_over_no_ground']:.2f}× the step "
+                 f"without it in the same build and run ({f['ground_off_step_c_us_median']:.3g} µs)"),
+            _row("C doStep, ground rising 2 m/s", f["ground_ramp_step_c_us_median"], None, "µs",
+                 f"new maps every step (a takeoff): {f['ground_ramp_step_over_no_ground']:.2f}× the step without "
+                 "it")]  # fmt: skip
+
+
 def _peers(f: dict) -> list[str]:
     dyn = (f.get("peers") or {}).get("dynbem")
     if not dyn:
@@ -113,12 +125,7 @@ def markdown(f: dict) -> str:
         "|---|---|---|---|---|",
         _row("C doStep from a C host (no Python)", f["inflow_step_c_us_median"], f["inflow_step_c_us_p99"], "µs",
              "136 states, 64 disk points, 8 probes above the disk"),
-        _row("C doStep, ground 1 R below (FmuSpec.ground)", f.get("ground_step_c_us_median"), None, "µs",
-             f"the same with the ground's image, maps cached: {f.get('ground_step_over_inflow_step', 0):.2f}× the "
-             "step without it"),
-        _row("C doStep, ground rising 2 m/s", f.get("ground_ramp_step_c_us_median"), None, "µs",
-             f"new maps every step (a takeoff): {f.get('ground_ramp_step_over_inflow_step', 0):.2f}× the step "
-             "without it"),
+        *_ground(f),
         _row("doStep through fmpy", f["fmpy_step_us_median"], f["fmpy_step_us_p99"], "µs",
              "the same, plus fmpy's ctypes call"),
         _row("numpy core step", f["numpy_step_us_median"], f["numpy_step_us_p99"], "µs",

@@ -298,3 +298,88 @@ def test_rotor_fmu_thrust_rises_in_ground_effect(fmu_build):
         ct[name] = fmu.getFloat64([tr.VR_ROTOR["thrust_coefficient"]])[0]
         fmu.freeInstance()
     assert ct["ige"] > 1.02 * ct["oge"]
+
+
+# ---- the build's other guarantees with the ground compiled in ----
+
+SANITIZE = ("-fsanitize=address,undefined", "-fno-sanitize-recover=undefined", "-fno-omit-frame-pointer", "-g")
+
+
+def test_ground_build_validates_and_its_sanitized_build_runs_clean(fmus, fmu_build, tmp_path):
+    """fmpy's validation, and an ASan + UBSan build driven by the sanitized C host (bench/host3.c) through its
+    manoeuvre with the ground held at 1 R and rising from 0.5 R (new maps every step): no report."""
+    import subprocess
+
+    from fmpy import extract
+    from fmpy.validation import validate_fmu
+
+    from bench.host import compile_host
+
+    spec, path = fmus["ground"]
+    assert validate_fmu(str(path)) == []
+    sanitized = fmu_build(spec, extra_cflags=SANITIZE)
+    exe = compile_host(tmp_path / "host3_asan", True)
+    binary = f"{extract(sanitized)}/binaries/x86_64-linux/rotor_inflow.so"
+    env = {"ASAN_OPTIONS": "detect_leaks=1:halt_on_error=1", "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1",
+           "PATH": "/usr/bin:/bin"}  # fmt: skip
+    for extra in (("--ground", str(R)), ("--ground-ramp", str(0.5 * R))):
+        proc = subprocess.run([str(exe), binary, spec.token(), "300", "0.02", *extra], capture_output=True, text=True,
+                              env=env)  # fmt: skip
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        assert "runtime error" not in proc.stderr and "AddressSanitizer" not in proc.stderr
+
+
+def test_state_round_trip_with_the_ground(fmus):
+    """A serialised state taken over a rising ground continues bit for bit (the image's λ̄_g history and Δg are
+    state; the interpolated maps a cache keyed by their geometry)."""
+    _, path = fmus["ground"]
+    fmu = instantiate3(path)
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.setFloat64([VR["thrust"], VR["ground_height"], VR["vrs_model"]], [40000.0, 0.6 * R, 2.0])
+    fmu.exitInitializationMode()
+
+    def march(k0, k1):
+        for k in range(k0, k1):
+            fmu.setFloat64([VR["ground_height"], VR["freestream_z"]], [(0.6 + 0.05 * k) * R, -0.2 * k])
+            fmu.doStep(k * 0.02, 0.02)
+        return fmu.getFloat64([VR[n] for n in OUTS]) + fmu.getFloat64([VR["disk_inflow"]], 64)
+
+    march(0, 10)
+    blob = fmu.serializeFMUState(fmu.getFMUState())
+    after = march(10, 30)
+    fmu.setFMUState(fmu.deserializeFMUState(blob))
+    assert march(10, 30) == after
+    fmu.freeInstance()
+
+
+def test_fmi2_ground_build_equals_fmi3_bit_for_bit(fmus, fmu_build):
+    """The FMI 2 build of the ground spec: the same outputs as FMI 3 over a tilted, rising ground."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    spec, path3 = fmus["ground"]
+    path2 = fmu_build(spec, fmi=2)
+    md = read_model_description(path2)
+    f2 = FMU2Slave(guid=md.guid, unzipDirectory=extract(path2), modelIdentifier=md.coSimulation.modelIdentifier,
+                   instanceName="b")  # fmt: skip
+    f2.instantiate()
+    f2.setupExperiment(startTime=0.0)
+    f2.enterInitializationMode()
+    f3 = instantiate3(path3)
+    f3.enterInitializationMode(startTime=0.0)
+    t = math.radians(20.0)
+    fixed = {"thrust": 40000.0, "ground_normal_y": math.sin(t), "ground_normal_z": math.cos(t), "vrs_model": 1.0}
+    f2.setReal([VR[k] for k in fixed], list(fixed.values()))
+    f3.setFloat64([VR[k] for k in fixed], list(fixed.values()))
+    f2.exitInitializationMode()
+    f3.exitInitializationMode()
+    for k in range(50):
+        d = dict(manoeuvre(k * 0.02 + 5.0), ground_height=(0.5 + 0.1 * k) * R)
+        f2.setReal([VR[n] for n in d], list(d.values()))
+        f3.setFloat64([VR[n] for n in d], list(d.values()))
+        f2.doStep(k * 0.02, 0.02)
+        f3.doStep(k * 0.02, 0.02)
+        assert f2.getReal([VR[n] for n in OUTS]) == f3.getFloat64([VR[n] for n in OUTS])
+    f2.terminate()
+    f2.freeInstance()
+    f3.freeInstance()

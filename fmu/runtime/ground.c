@@ -99,14 +99,6 @@ static const double *ground_interpolate(ModelData *m, double c, double tilt)
     return m->ground_maps;
 }
 
-static double dot(int n, const double *a, const double *x)
-{
-    double s = 0.0;
-    int i;
-    for (i = 0; i < n; i++) s += a[i] * x[i];
-    return s;
-}
-
 /* the image's mean normal velocity on the disk for the products nh (wind frame) */
 double ground_mean(ModelData *m, const GroundGeom *g, const double *nh)
 {
@@ -115,7 +107,7 @@ double ground_mean(ModelData *m, const GroundGeom *g, const double *nh)
     if (!g->active) return 0.0;
     maps = ground_interpolate(m, g->c, g->tilt);
     if (g->phi != 0.0) { rotate_states(nh, x, g->phi); nh = x; }
-    return dot(N_C, maps, nh) * g->weight;
+    return dot4(N_C, maps, nh) * g->weight;
 }
 
 /* the image's terms: dg (N_ALL, wind frame, zero outside the tabulated rows) and the mean */
@@ -130,10 +122,10 @@ double ground_terms(ModelData *m, const GroundGeom *g, const double *nh, double 
     if (g->phi != 0.0) { rotate_states(nh, x, g->phi); nh = x; }
     memset(d, 0, sizeof(d));
     rows = maps + N_C;
-    for (r = 0; r < G_RC; r++) d[T_GROUND_ROWS_C[r]] = dot(N_C, rows + (size_t)r * N_C, nh);
+    for (r = 0; r < G_RC; r++) d[T_GROUND_ROWS_C[r]] = dot4(N_C, rows + (size_t)r * N_C, nh);
     rows += (size_t)G_RC * N_C;
-    for (r = 0; r < G_RS; r++) d[N_C + T_GROUND_ROWS_S[r]] = dot(N_S, rows + (size_t)r * N_S, nh + N_C);
-    mean = dot(N_C, maps, nh);
+    for (r = 0; r < G_RS; r++) d[N_C + T_GROUND_ROWS_S[r]] = dot4(N_S, rows + (size_t)r * N_S, nh + N_C);
+    mean = dot4(N_C, maps, nh);
     if (g->phi != 0.0) rotate_states(d, dg, -g->phi);
     else memcpy(dg, d, sizeof(d));
     for (r = 0; r < N_ALL; r++) dg[r] = dg[r] * g->weight;
