@@ -11,11 +11,18 @@ S(δ) = ``reference.rotate_states``'s rotation by δ.  λ̄_g (m = 0) is not rot
 
 Only the rows the FMUs use are tabulated: λ̄_g and the odd Galerkin coefficients Δg of harmonics m <= GROUND_MAX_M
 (λ_0, λ_1c, λ_1s and the image's on-disk field that the disk grid and the rotor FMU's blades see, as the odd shapes
-P̄_n^m(ν)/ν of those coefficients).  Interpolation: a 4-point Lagrange cubic in u = ln c on GROUND_CLEARANCE_NODES
-nodes equally spaced in u (the stencil of the node interval, shifted inward at the ends) times the cubic through the
-four tilt nodes in θ; the weights are computed once per (c, θ), the map is their weighted sum (linear in the table),
-cached while (c, θ) stay the same.  The fade weight of GROUND_TAPER multiplies the result (the table holds the maps
-of weight 1).  The interpolation's error against ``GroundInterference.maps`` is bounded in tests/test_fmu_ground.py.
+P̄_n^m(ν)/ν of those coefficients).  Nodes: GROUND_CLEARANCE_NODES clearances c_i equally spaced in u = ln c, and at
+each GROUND_TILT_NODES tilts equally spaced in τ = ln(1 + θ/a_i)/ln(1 + θ_max/a_i), a_i = c_i + GROUND_TILT_OFFSET: at
+a small clearance the hub height h = c + sin θ, hence the map, moves fastest with the first degrees of tilt (at
+c = 0.26 R the mean of a hover state falls 15 % from 0° to 4°), which nodes equally spaced in θ follow badly.
+Measured on hover and μ = 0.3 states of (4, 2), 9 nodes, the largest error over θ of the mean and the Δg rows, over
+their largest value: 5.7e-3, 2.6e-3, 4.4e-4 at c = 0.26, 0.5, 1.1 R with nodes equally spaced in θ; 9.4e-4, 7.2e-4,
+6.6e-4 in ln(1 + sin θ/c); 3.6e-4, 1.9e-4, 5.2e-5 in τ.  Interpolation: a 4-point Lagrange cubic in u (the stencil of
+c's interval, shifted inward at the ends) and, on each of its four rows, one in that row's τ; the weights are
+computed once per (c, θ), the map is their weighted sum (linear in the table), cached while (c, θ) stay the same.
+The fade weight of GROUND_TAPER multiplies the result (the table holds the
+maps of weight 1).  The interpolation's error against ``GroundInterference.maps`` is bounded in
+tests/test_fmu_ground.py.
 """
 
 from __future__ import annotations
@@ -35,8 +42,10 @@ GROUND_MAX_M = 1
 #: clearance nodes, equally spaced in ln c from GROUND_MIN_CLEARANCE to the fade's end GROUND_TAPER[1] (no ground is
 #: computed beyond a hub height of 10 R, so no clearance beyond it is needed)
 GROUND_CLEARANCE_NODES = 24
-#: tilt nodes, equally spaced in θ from 0 to GROUND_MAX_TILT_DEG
-GROUND_TILT_NODES = 7
+#: tilt nodes per clearance, equally spaced in τ (module docstring) from 0 to GROUND_MAX_TILT_DEG
+GROUND_TILT_NODES = 9
+#: the offset a_i − c_i [R] of τ's scale (module docstring): 0.3 was the best of 0, 0.3 and 1 (the errors above)
+GROUND_TILT_OFFSET = 0.3
 #: the clearance range [R]
 GROUND_CLEARANCE_RANGE = (GROUND_MIN_CLEARANCE, GROUND_TAPER[1])
 
@@ -62,13 +71,13 @@ def ground_table(odd: int, even: int | None) -> np.ndarray:
     gi = model.ground_interference()
     rows_c, rows_s = ground_rows(model)
     n_c = model.cos.size
-    u = clearance_nodes()
     out = []
-    for uk in u:
+    for c_i, den in zip(*clearance_rows(), strict=True):
         per = []
-        for t in tilt_nodes():
+        for k in range(GROUND_TILT_NODES):
+            t = min((c_i + GROUND_TILT_OFFSET) * math.expm1(den * k / (GROUND_TILT_NODES - 1)), _MAX_TILT)
             s, c = math.sin(t), math.cos(t)
-            geom = GroundGeometry(math.exp(uk) + s, (s, 0.0, c), 0, 1.0)
+            geom = GroundGeometry(c_i + s, (s, 0.0, c), 0, 1.0)
             rc, rs, mean = gi.maps(geom)
             per.append(np.concatenate([mean[:n_c], rc[rows_c, :n_c].ravel(), rs[rows_s, n_c:].ravel()]))
         out.append(per)
@@ -93,9 +102,13 @@ def lagrange4(x: float, nodes) -> list[float]:
     return w
 
 
-def tilt_nodes() -> np.ndarray:
-    """The tilt nodes θ [rad]."""
-    return math.radians(GROUND_MAX_TILT_DEG) * np.arange(GROUND_TILT_NODES) / (GROUND_TILT_NODES - 1)
+_MAX_TILT = math.radians(GROUND_MAX_TILT_DEG)
+
+
+def clearance_rows() -> tuple[np.ndarray, np.ndarray]:
+    """The node clearances c_i [R] and each row's τ scale ln(1 + θ_max/a_i) (T_GROUND_C, T_GROUND_TDEN)."""
+    c = np.exp(clearance_nodes())
+    return c, np.log1p(_MAX_TILT / (c + GROUND_TILT_OFFSET))
 
 
 def stencil(t: float, count: int) -> tuple[int, list[float]]:
@@ -111,8 +124,10 @@ def clearance_stencil(c: float) -> tuple[int, list[float]]:
     return stencil((math.log(c) - lo) / ((hi - lo) / (GROUND_CLEARANCE_NODES - 1)), GROUND_CLEARANCE_NODES)
 
 
-def tilt_stencil(tilt_rad: float) -> tuple[int, list[float]]:
-    return stencil(tilt_rad / (math.radians(GROUND_MAX_TILT_DEG) / (GROUND_TILT_NODES - 1)), GROUND_TILT_NODES)
+def tilt_stencil(tilt: float, c_row: float, den_row: float) -> tuple[int, list[float]]:
+    """The stencil in τ on the row of clearance c_row (its scale den_row), tilt θ [rad]."""
+    return stencil(math.log1p(tilt / (c_row + GROUND_TILT_OFFSET)) / den_row * (GROUND_TILT_NODES - 1),
+                   GROUND_TILT_NODES)  # fmt: skip
 
 
 class TabulatedGround:
@@ -123,6 +138,7 @@ class TabulatedGround:
         self.model = model
         self.table = ground_table(model.truncation.odd, model.truncation.even)
         self.rows_c, self.rows_s = ground_rows(model)
+        self.c_rows, self.den_rows = clearance_rows()
         self._key = None
         self._maps = None
         self.m_c = np.array([m for m, _ in model.cos.states])
@@ -132,7 +148,7 @@ class TabulatedGround:
         self.pair = pair
 
     def _geometry(self, geom: GroundGeometry) -> tuple[float, float, float]:
-        """(c, θ, φ) of a validated geometry (ground.c: ground_angles)."""
+        """(c, θ, φ) of a validated geometry (ground.c: ground_geometry)."""
         nx, ny, nz = geom.normal
         lateral = math.hypot(nx, ny)
         tilt = math.atan2(lateral, nz)
@@ -145,9 +161,9 @@ class TabulatedGround:
         key = (c, tilt)
         if key != self._key:
             i, wu = clearance_stencil(c)
-            j, wt = tilt_stencil(tilt)
             acc = np.zeros(self.table.shape[2])
             for a in range(4):
+                j, wt = tilt_stencil(tilt, float(self.c_rows[i + a]), float(self.den_rows[i + a]))
                 for b in range(4):
                     acc = acc + (wu[a] * wt[b]) * self.table[i + a, j + b]
             n_c, n_s = self.model.cos.size, self.model.sin.size
@@ -232,7 +248,8 @@ def ground_constants(spec) -> tuple[dict, dict]:
     doubles = {"GROUND_UNIT_TOLERANCE": UNIT_TOLERANCE, "GROUND_MAX_TILT": math.radians(GROUND_MAX_TILT_DEG),
                "GROUND_COS_MAX_TILT": math.cos(math.radians(GROUND_MAX_TILT_DEG)),
                "GROUND_MIN_CLEARANCE": GROUND_CLEARANCE_RANGE[0], "GROUND_CLEARANCE_MAX": GROUND_CLEARANCE_RANGE[1],
-               "GROUND_TAPER0": GROUND_TAPER[0], "GROUND_TAPER1": GROUND_TAPER[1]}  # fmt: skip
+               "GROUND_TAPER0": GROUND_TAPER[0], "GROUND_TAPER1": GROUND_TAPER[1],
+               "GROUND_TILT_OFFSET": GROUND_TILT_OFFSET}  # fmt: skip
     return ints, doubles
 
 
@@ -247,9 +264,11 @@ def ground_c_tables(spec) -> dict[str, np.ndarray]:
     r = np.repeat(grid_radii(spec.grid_radii), spec.grid_azimuths)
     psi = np.tile(grid_azimuths(spec.grid_azimuths), spec.grid_radii)
     slots, grid = ground_shapes(model, r, psi)
-    t = {"T_GROUND": ground_table(spec.odd, spec.even).ravel(), "T_GROUND_ROWS_C": np.array(rows_c, dtype=np.int32),
-         "T_GROUND_ROWS_S": np.array(rows_s or [0], dtype=np.int32), "T_GROUND_SLOT": np.array(slots, dtype=np.int32),
-         "T_GROUND_GRID": grid.ravel()}  # fmt: skip
+    c_rows, den_rows = clearance_rows()
+    t = {"T_GROUND": ground_table(spec.odd, spec.even).ravel(), "T_GROUND_C": c_rows, "T_GROUND_TDEN": den_rows,
+         "T_GROUND_ROWS_C": np.array(rows_c, dtype=np.int32),
+         "T_GROUND_ROWS_S": np.array(rows_s or [0], dtype=np.int32),
+         "T_GROUND_SLOT": np.array(slots, dtype=np.int32), "T_GROUND_GRID": grid.ravel()}  # fmt: skip
     if spec.rotor is not None:
         states = model.cos.states + model.sin.states
         r_e = spec.rotor.element_radii()

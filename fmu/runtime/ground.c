@@ -3,9 +3,10 @@
  *
  * The maps of the image, from the products g = M_NH alpha (wind frame) to its area-mean normal velocity on the disk
  * and its odd Galerkin coefficients of harmonics m <= GROUND_MAX_M, are tabulated at build time over the clearance
- * c = h - sin(tilt) (4-point cubic in ln c) and the tilt (4-point cubic in the angle), for a normal tilted toward
- * +x; the tilt azimuth phi is a rotation of the harmonic pairs: dg = S(-phi) M S(phi) g.  The interpolated map is
- * cached while (c, tilt) stay the same. */
+ * c = h - sin(tilt) (4-point cubic in ln c) and the tilt (4-point cubic in tau = ln(1 + tilt/a_i)/ln(1 + tilt_max/a_i),
+ * a_i = c_i + GROUND_TILT_OFFSET, on each clearance row c_i), for a normal tilted toward +x; the tilt azimuth phi is a
+ * rotation of the harmonic pairs: dg = S(-phi) M S(phi) g.  The interpolated map is cached while (c, tilt) stay the
+ * same. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -75,7 +76,8 @@ static int stencil(double t, int count, double *w)
     return i;
 }
 
-/* the map at (c, tilt), phi = 0, weight 1: [mean row on g_c | dg_c rows on g_c | dg_s rows on g_s] */
+/* the map at (c, tilt), phi = 0, weight 1: [mean row on g_c | dg_c rows on g_c | dg_s rows on g_s]; the tilt stencil
+ * on each clearance row in that row's tau */
 static const double *ground_interpolate(ModelData *m, double c, double tilt)
 {
     double wu[4], wt[4];
@@ -85,14 +87,16 @@ static const double *ground_interpolate(ModelData *m, double c, double tilt)
         double lo = log(GROUND_MIN_CLEARANCE), hi = log(GROUND_CLEARANCE_MAX);
         i = stencil((log(c) - lo) / ((hi - lo) / (G_NU - 1)), G_NU, wu);
     }
-    j = stencil(tilt / (GROUND_MAX_TILT / (G_NT - 1)), G_NT, wt);
     for (e = 0; e < G_ENTRIES; e++) m->ground_maps[e] = 0.0;
-    for (a = 0; a < 4; a++)
+    for (a = 0; a < 4; a++) {
+        j = stencil(log1p(tilt / (T_GROUND_C[i + a] + GROUND_TILT_OFFSET)) / T_GROUND_TDEN[i + a] * (G_NT - 1), G_NT,
+                    wt);
         for (b = 0; b < 4; b++) {
             const double *node = T_GROUND + ((size_t)(i + a) * G_NT + (size_t)(j + b)) * G_ENTRIES;
             double w = wu[a] * wt[b];
             for (e = 0; e < G_ENTRIES; e++) m->ground_maps[e] = m->ground_maps[e] + w * node[e];
         }
+    }
     m->ground_key[0] = c;
     m->ground_key[1] = tilt;
     m->ground_valid = 1;
