@@ -275,3 +275,47 @@ def ground_c_tables(spec) -> dict[str, np.ndarray]:
         t["T_GROUND_ELEM"] = np.array([odd_shape(*states[s], r_e) for s in slots]).ravel()  # the radial parts
         t["T_GROUND_M"] = np.array([states[s][0] for s in slots], dtype=np.int32)
     return t
+
+
+#: the low-clearance small-tilt cases of ``interpolation_error`` (clearance [R], tilt [deg], tilt azimuth [rad]),
+#: where the map moves fastest with the tilt, and a large tilt near the ground
+HARD_CASES = ((0.315, 4.3, -2.67), (0.323, 41.4, 0.0), (0.373, 57.7, -2.65), (0.26, 2.0, 1.0), (0.26, 8.0, 0.5))
+
+
+def interpolation_error(odd: int, even: int | None, n_random: int = 25, seed: int = 2) -> tuple[float, float]:
+    """The tables against ``GroundInterference.maps`` on steady states of hover and of μ = 0.1 and 0.3 with hub
+    moments (C_T = 0.006), over HARD_CASES and ``n_random`` random clearances 0.25-7 R, tilts 0-60° and tilt
+    azimuths: (the largest error of the tabulated Δg rows over their largest value, the largest relative error of
+    λ̄_g).  ``python -m rotor_inflow_fmu.ground_tables ODD EVEN`` prints it (docs/theory.md §7.5)."""
+    from inflow_core.ground import ground_geometry
+
+    model = FiniteStateModel(odd, even)
+    exact, table = model.ground_interference(), TabulatedGround(model)
+    rows_c, rows_s = ground_rows(model)
+    states = []
+    for mu, cmx, cmy in ((0.0, 0.0, 0.0), (0.1, 2e-5, -3e-5), (0.3, 1e-4, 1e-4)):
+        tc, ts = model.tau_from_rotor_coefficients(0.006, cmx, cmy)
+        a_c, a_s, _, _ = model.steady_rotor(tc, ts, mu, 0.0)
+        states.append((model.cos.M_NH @ a_c, model.sin.M_NH @ a_s))
+    rng = np.random.default_rng(seed)
+    cases = list(HARD_CASES) + [(math.exp(rng.uniform(math.log(0.25), math.log(7.0))), rng.uniform(0, 60),
+                                 rng.uniform(-3, 3)) for _ in range(n_random)]  # fmt: skip
+    worst = worst_mean = 0.0
+    for c, tilt_deg, phi in cases:
+        t = math.radians(tilt_deg)
+        geom = ground_geometry(c + math.sin(t), (math.sin(t) * math.cos(phi), math.sin(t) * math.sin(phi), math.cos(t)))
+        for g_c, g_s in states:
+            ex, ta = exact.terms(g_c, g_s, geom), table.terms(g_c, g_s, geom)
+            scale = max(np.abs(ex[0][rows_c]).max(), np.abs(ex[1][rows_s]).max())
+            worst = max(worst, np.abs(ex[0][rows_c] - ta[0][rows_c]).max() / scale,
+                        np.abs(ex[1][rows_s] - ta[1][rows_s]).max() / scale)  # fmt: skip
+            worst_mean = max(worst_mean, abs(ex[2] - ta[2]) / abs(ex[2]))
+    return worst, worst_mean
+
+
+if __name__ == "__main__":
+    import sys
+
+    args = sys.argv[1:] or ["12", "8"]
+    rows, mean = interpolation_error(int(args[0]), None if args[1] == "none" else int(args[1]))
+    print(f"({args[0]}, {args[1]}): tabulated rows {rows:.2g} of their largest, mean {mean:.2g} relative")

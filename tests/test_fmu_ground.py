@@ -9,10 +9,10 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmu_host import instantiate3
 from rotor_inflow_fmu.generate import VR, VR_PROBE0, FmuSpec
-from rotor_inflow_fmu.ground_tables import TabulatedGround, ground_rows
+from rotor_inflow_fmu.ground_tables import interpolation_error
 from rotor_inflow_fmu.reference import MANOEUVRE_PROBES, ReferenceFmu, manoeuvre
 
-from inflow_core.ground import GroundGeometry, ground_geometry
+from inflow_core.ground import GroundGeometry
 from inflow_core.model import FiniteStateModel
 
 OUTS = ["lambda_0", "lambda_1c", "lambda_1s", "mean_inflow", "wake_skew", "mass_flow"]
@@ -223,34 +223,13 @@ def test_nan_ground_input_is_refused(fmus):
 
 def test_tables_equal_the_cores_maps_to_their_interpolation_error():
     """TabulatedGround (the C's maps) against GroundInterference.maps, (4, 2), on steady states of hover and of
-    μ = 0.1 and 0.3 with hub moments, over 25 random clearances 0.25-7 R, tilts 0-60° and tilt azimuths and five
-    low-clearance small-tilt cases (where the map moves fastest with tilt): the tabulated Δg rows within 1e-3 of
-    their largest value and λ̄_g within 1e-3 (measured 5.9e-4 and 2.8e-4, at c = 0.26 R, 2° tilt): the
-    interpolation of ground_tables, 24 clearance × 9 tilt nodes; the rotation to the tilt azimuth adds no error."""
-    model = FiniteStateModel(4, 2)
-    exact, table = model.ground_interference(), TabulatedGround(model)
-    rows_c, rows_s = ground_rows(model)
-    states = []
-    for mu, cmx, cmy in ((0.0, 0.0, 0.0), (0.1, 2e-5, -3e-5), (0.3, 1e-4, 1e-4)):
-        tc, ts = model.tau_from_rotor_coefficients(0.006, cmx, cmy)
-        a_c, a_s, _, _ = model.steady_rotor(tc, ts, mu, 0.0)
-        states.append((model.cos.M_NH @ a_c, model.sin.M_NH @ a_s))
-    rng = np.random.default_rng(2)
-    cases = [(0.315, 4.3, -2.67), (0.323, 41.4, 0.0), (0.373, 57.7, -2.65), (0.26, 2.0, 1.0), (0.26, 8.0, 0.5)]
-    cases += [(math.exp(rng.uniform(math.log(0.25), math.log(7.0))), rng.uniform(0, 60), rng.uniform(-3, 3))
-              for _ in range(25)]  # fmt: skip
-    worst = worst_mean = 0.0
-    for c, tilt_deg, phi in cases:
-        t = math.radians(tilt_deg)
-        geom = ground_geometry(c + math.sin(t), (math.sin(t) * math.cos(phi), math.sin(t) * math.sin(phi), math.cos(t)))
-        for g_c, g_s in states:
-            ex, ta = exact.terms(g_c, g_s, geom), table.terms(g_c, g_s, geom)
-            scale = max(np.abs(ex[0][rows_c]).max(), np.abs(ex[1][rows_s]).max())
-            worst = max(worst, np.abs(ex[0][rows_c] - ta[0][rows_c]).max() / scale,
-                        np.abs(ex[1][rows_s] - ta[1][rows_s]).max() / scale)  # fmt: skip
-            worst_mean = max(worst_mean, abs(ex[2] - ta[2]) / abs(ex[2]))
-    assert worst <= 1e-3
-    assert worst_mean <= 1e-3
+    μ = 0.1 and 0.3 with hub moments, over 25 random clearances 0.25-7 R, tilts 0-60° and tilt azimuths and the
+    low-clearance small-tilt cases (ground_tables.interpolation_error): the tabulated Δg rows within 1e-3 of their
+    largest value and λ̄_g within 1e-3 (measured 5.9e-4 and 2.8e-4, at c = 0.26 R, 2° tilt): the interpolation of
+    ground_tables, 24 clearance × 9 tilt nodes; the rotation to the tilt azimuth adds no error."""
+    rows, mean = interpolation_error(4, 2)
+    assert rows <= 1e-3
+    assert mean <= 1e-3
 
 
 def test_tilted_maps_decouple_the_sets_at_zero_azimuth():
