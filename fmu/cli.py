@@ -99,7 +99,7 @@ def register(sub) -> None:
                         "the blades and the radius")
     b.add_argument("--ground", action="store_true",
                    help="the ground plane's inputs ground_height and ground_normal_x/y/z (docs/theory.md §7.5; the "
-                        "image's tables take about 2 min of numpy at (12, 8))")
+                        "image's tables take about 3.5 min of numpy at (12, 8))")
     b.add_argument("--out", type=Path, required=True, help="output .fmu")
     b.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     b.set_defaults(execute=run_build)

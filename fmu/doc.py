@@ -81,8 +81,8 @@ The rotor's loads drive the inflow (docs/theory.md §2.3).  Use the one you have
   ({ground_start:g} m), the FMU is the one without the ground to the bit.  The disk's lowest point is kept 0.25 R
   above the ground (a lower hub is raised to it and counted in `clamp_count`).  Refused: a NaN, a normal that is not
   unit length within 10⁻⁶ or is more than 60° from the shaft, a height ≤ 0, a `vrs_model` other than 0, 1, 2.  The
-  image's maps are tabulated at build time over the clearance and the tilt (fmu/ground_tables.py: about 2 min of
-  numpy at (12, 8)), the tilt azimuth a rotation of the harmonic pairs.
+  image's maps are tabulated at build time over the clearance and the tilt (fmu/ground_tables.py: about 3.5 min
+  of numpy at (12, 8)), the tilt azimuth a rotation of the harmonic pairs.
 
 ## Frames and units
 

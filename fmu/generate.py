@@ -109,7 +109,7 @@ class FmuSpec:
     #: or with a rotor rotor_tables.rotor_refresh_steps at the step and the rotor's nominal speed
     refresh_steps: int | None = None
     #: the ground plane's inputs (ground_height, ground_normal_x/y/z) and the image's tables (fmu/ground_tables.py;
-    #: about 2 min of numpy for (12, 8) at build time, 25 s for (4, 2), and 1408 numbers a node for (12, 8))
+    #: about 3.5 min of numpy for (12, 8) at build time, 35 s for (4, 2); 24 × 9 nodes of 1408 numbers for (12, 8))
     ground: bool = False
 
     def __post_init__(self) -> None:
