@@ -353,8 +353,10 @@ class FiniteStateModel:
         another branch when started elsewhere: both are attractors of the nonlinear equations in the VRS region.
         """
         if ground_height is not None or vrs is not None:
-            return self._steady_rotor_extended(tau_c, tau_s, mu, lambda_f, tol, max_iter, ground_height,
-                                               ground_normal, vrs)  # fmt: skip
+            g_c, g_s, lam, flow = self.steady_rotor_nh(tau_c, tau_s, mu, lambda_f, tol, max_iter,
+                                                       ground_height=ground_height, ground_normal=ground_normal,
+                                                       vrs=vrs)  # fmt: skip
+            return self.cos.M_NH_inv @ g_c, self.sin.M_NH_inv @ g_s, lam, flow
         tau_c = np.asarray(tau_c, dtype=float)
         t01 = float(tau_c[self.cos.index_01]) if self.cos.index_01 is not None else 0.0
         target = MEAN_INFLOW_GAIN * t01  # = C_T/2 for τ_1^0 = (√3/4) C_T
@@ -380,10 +382,12 @@ class FiniteStateModel:
         flow = self.rotor_flow(lam, mu, lambda_f)
         return self._steady_states(self.cos, tau_c, flow), self._steady_states(self.sin, tau_s, flow), lam, flow
 
-    def _steady_rotor_extended(self, tau_c, tau_s, mu, lambda_f, tol, max_iter, ground_height, ground_normal, vrs):
-        """``steady_rotor`` with the ground and/or the VRS law: λ̄_g is the fixed point of λ̄_g ↦ the image's mean
-        of the steady state with λ_f + λ̄_g (secant iterations; the map's slope is about λ̄_g/(2λ_m), below 0.3),
-        each state the existing momentum solution (or the curve's λ_m) at that normal flow."""
+    def steady_rotor_nh(self, tau_c, tau_s, mu: float, lambda_f: float, tol: float = 1e-15, max_iter: int = 200, *,
+                        ground_height: float | None = None, ground_normal=(0.0, 0.0, 1.0), vrs: str | None = None):
+        """``steady_rotor`` with the ground and/or the VRS law, returning (M_NH α_c, M_NH α_s, λ_m, flow): the products
+        the stepper carries, never formed back from α (cond(M_NH) ≈ 4e6 for (12, 8)).  λ̄_g is the fixed point of
+        λ̄_g ↦ the image's mean of the steady state with λ_f + λ̄_g (secant iterations; the map's slope is about
+        λ̄_g/(2λ_m), below 0.3), each state the existing momentum solution (or the curve's λ_m) at that normal flow."""
         from .vrs import check_vrs, steady_mean_inflow, vrs_flow
 
         check_vrs(vrs)
@@ -427,7 +431,7 @@ class FiniteStateModel:
             raise InflowRuntimeError(f"no steady ground inflow found for mu = {mu!r}, lambda_f = {lambda_f!r}, "
                                      f"ground height {ground_height!r}")  # fmt: skip
         flow = dataclasses.replace(flow, ground_inflow=x0, clamped=flow.clamped + (geom.clamped if geom else 0))
-        return self.cos.M_NH_inv @ g_c, self.sin.M_NH_inv @ g_s, lam, flow
+        return g_c, g_s, lam, flow
 
     def ground_interference(self):
         """The ground image's maps for this model (``inflow_core.ground.GroundInterference``), built on first use."""

@@ -203,9 +203,9 @@ class FixedStepCore:
         With a ground (rotor mode) or the core's ``vrs`` law: ``FiniteStateModel.steady_rotor``'s extended state.
         """
         if self.mode == "rotor" and (ground_height is not None or self.vrs is not None):
-            a_c, a_s, lam, flow = self.model.steady_rotor(tau_c, tau_s, mu, lambda_f, ground_height=ground_height,
-                                                          ground_normal=ground_normal, vrs=self.vrs)  # fmt: skip
-            g_c, g_s = self.model.cos.M_NH @ a_c, self.model.sin.M_NH @ a_s
+            g_c, g_s, lam, flow = self.model.steady_rotor_nh(tau_c, tau_s, mu, lambda_f, ground_height=ground_height,
+                                                             ground_normal=ground_normal, vrs=self.vrs)  # fmt: skip
+            a_c, a_s = self.model.cos.M_NH_inv @ g_c, self.model.sin.M_NH_inv @ g_s
             ground_nh, lam_g = None, 0.0
             if ground_height is not None:
                 geom = ground_geometry(ground_height, ground_normal)
