@@ -21,7 +21,7 @@ MODEL_IDENTIFIER = "rotor_inflow"
 CFLAGS = ["-std=c99", "-O3", "-funroll-loops", "-ffp-contract=off", "-fPIC", "-Wall", "-Wextra", "-Werror",
           "-fvisibility=hidden"]  # fmt: skip
 _SHARED = ("model.h", "model_internal.h", "linalg.h", "cosim.h", "rotor.h", "model.c", "linalg.c", "stage.c",
-           "wake.c", "blade.c", "cosim.c")
+           "wake.c", "blade.c", "cosim.c", "ground.c", "vrs.c")
 RUNTIME = {3: (*_SHARED, "fmi3.c"), 2: (*_SHARED, "fmi2.c")}
 #: the rotor FMU's coupling (rotor.c) and blades (rotor_blades.c), compiled in with --rotor only
 ROTOR_RUNTIME = ("rotor.c", "rotor_blades.h", "rotor_blades.c")

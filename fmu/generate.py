@@ -28,6 +28,7 @@ from inflow_core.stepper import (
     check_stage_max_change,
 )
 
+from .ground_tables import ground_c_tables, ground_constants
 from .rotor_tables import check_rotor, rotor_constants, rotor_tables
 from .variables import (  # noqa: F401 (VR, VR_PROBE0 and tau_names are re-exported: the tests and tools read them here)
     MAX_BLADE_STATIONS,
@@ -102,6 +103,9 @@ class FmuSpec:
     #: the core's refactorisation bound (stepper.FixedStepCore); None: STAGE_MAX_CHANGE, or ROTOR_STAGE_MAX_CHANGE
     #: with a rotor
     stage_max_change: float | None = None
+    #: the ground plane's inputs (ground_height, ground_normal_x/y/z) and the image's tables (fmu/ground_tables.py;
+    #: about 2 min of numpy for (12, 8) at build time, 25 s for (4, 2), and 1408 numbers a node for (12, 8))
+    ground: bool = False
 
     def __post_init__(self) -> None:
         if self.stage_max_change is None:
@@ -177,6 +181,8 @@ class FmuSpec:
             del d["rotor"]  # the inflow FMU's manifest as before
             if self.stage_max_change == STAGE_MAX_CHANGE:
                 del d["stage_max_change"]
+        if not self.ground:
+            del d["ground"]  # a ground-less FMU's manifest as before
         d["format"] = "rotor-inflow-fmu/1"
         d["runtime_sha256"] = runtime_hash()  # a change to the C runtime changes the token too
         return d
@@ -317,6 +323,8 @@ def tables(spec: FmuSpec) -> dict[str, np.ndarray]:
         t.update(stacked_wake_tables(spec.odd, spec.even, wake_probe_points(spec)))
     if spec.rotor is not None:
         t.update(rotor_tables(spec))
+    if spec.ground:
+        t.update(ground_c_tables(spec))
     return t
 
 
@@ -361,6 +369,11 @@ def render_config_h(spec: FmuSpec) -> str:
              "#define ROTOR_INFLOW_CONFIG_H", ""]  # fmt: skip
     if spec.rotor is not None:
         ints, doubles = rotor_constants(spec)
+        defs.update(ints)
+        consts.update(doubles)
+    defs["GROUND"] = int(spec.ground)
+    if spec.ground:
+        ints, doubles = ground_constants(spec)
         defs.update(ints)
         consts.update(doubles)
     lines += [f"#define {k} {v}" for k, v in defs.items()]

@@ -14,9 +14,11 @@ import math
 
 import numpy as np
 
+from inflow_core.ground import ground_geometry, normal_hub_to_rotor
 from inflow_core.model import FiniteStateModel
 from inflow_core.outputs import FieldMap
 from inflow_core.stepper import FixedStepCore
+from inflow_core.vrs import VRS_MODELS
 
 from .generate import FmuSpec, Probe, output_points, probe_slots, tables
 from .variables import INPUTS, default_blade_radii, station_widths
@@ -81,7 +83,18 @@ class ReferenceFmu:
         self.map_nh = self.fmap._stacked @ self.model.alpha_from_nh()  # the field from M_NH α (generate.tables)
         self.sense = rotation_sense
         self.inputs = dict.fromkeys(INPUTS, 0.0)
-        self.inputs.update(rotor_speed=spec.default_rotor_speed, air_density=1.225)
+        self.inputs.update(rotor_speed=spec.default_rotor_speed, air_density=1.225, vrs_model=0.0)
+        if spec.ground:  # the FMU's ground maps in place of GroundInterference's (ground_tables, fmu/runtime/ground.c)
+            from .generate import grid_azimuths, grid_radii
+            from .ground_tables import TabulatedGround, ground_shapes
+            from .variables import GROUND_HEIGHT_START
+
+            self.model._ground = TabulatedGround(self.model)
+            self.inputs.update(ground_height=GROUND_HEIGHT_START, ground_normal_x=0.0, ground_normal_y=0.0,
+                               ground_normal_z=1.0)  # fmt: skip
+            r = np.repeat(grid_radii(spec.grid_radii), spec.grid_azimuths)
+            psi = np.tile(grid_azimuths(spec.grid_azimuths), spec.grid_radii)
+            self.ground_slots, self.ground_grid = ground_shapes(self.model, r, psi)
         self.n_tau = self.model.cos.n_odd + self.model.sin.n_odd
         self.inputs["tau"] = np.zeros(self.n_tau)  # the optional τ input (rotor azimuth, hub-fixed)
         if spec.blades:  # the optional blade loads [N/m], blade major, and blade 1's azimuth
@@ -137,9 +150,25 @@ class ReferenceFmu:
         tc, ts = self.model.tau_from_blade_forces(forces, self.blade_radii, psi, scale)
         return np.concatenate([tc[: self.model.cos.n_odd], ts[: self.model.sin.n_odd]])
 
+    def ground(self, beta: float) -> dict:
+        """The core's ground arguments for the wind azimuth β: the hub-axes normal in the wind frame
+        (normal_hub_to_rotor), none where the image has faded out (ground.c: ground_geometry; checked either way)."""
+        if not self.spec.ground:
+            return {}
+        i = self.inputs
+        h = i["ground_height"] / self.spec.radius_m
+        n = normal_hub_to_rotor([i["ground_normal_x"], i["ground_normal_y"], i["ground_normal_z"]], beta,
+                                int(self.sense))  # fmt: skip
+        n = tuple(float(v) for v in n)
+        if not ground_geometry(h, n).active:
+            return {}
+        return {"ground_height": h, "ground_normal": n}
+
     def initialize(self) -> None:
+        law = int(self.inputs["vrs_model"])
+        self.core.vrs = None if law == 0 else VRS_MODELS[law - 1]
         mu, lf, beta, tau = self._nondim(0.0)
-        self.core.initialize_steady(*tau, mu, lf)
+        self.core.initialize_steady(*tau, mu, lf, **self.ground(beta))
         self.beta = beta
         self.steps, self.wake_clamps = 0, 0
         self.tau_hub = np.concatenate(rotate_states(self.model, *tau, -beta))
@@ -185,7 +214,7 @@ class ReferenceFmu:
             st.alpha_c, st.alpha_s = self.model.cos.M_NH_inv @ g_c, self.model.sin.M_NH_inv @ g_s
             st.nh = (st.alpha_c, st.alpha_s, g_c, g_s)
             self.beta = beta
-        self.core.step(*tau, mu, lf, h=self.inputs["rotor_speed"] * dt)
+        self.core.step(*tau, mu, lf, h=self.inputs["rotor_speed"] * dt, **self.ground(self.beta))
         self.steps += 1
         self.tau_hub = np.concatenate(rotate_states(self.model, *tau, -self.beta))
         if not self.wake_slots:
@@ -208,6 +237,11 @@ class ReferenceFmu:
         st = self.core.state
         g_c, g_s = rotate_states(self.model, *st.nh_states(self.model), -self.beta)  # M_NH α, hub frame
         l0, l1c, l1s = self.model.pitt_peters_from_nh(g_c, g_s)
+        dg = None
+        if st.ground_nh is not None:  # plus the image's Galerkin coefficients (docs/theory.md §7.5)
+            d_c, d_s = rotate_states(self.model, *st.ground_nh, -self.beta)
+            l0, l1c, l1s = self.model.pitt_peters_from_nh(g_c + d_c, g_s + d_s)
+            dg = np.concatenate([d_c, -d_s if self.sense < 0 else d_s])
         if self.sense < 0:
             g_s = -g_s  # mirror y back to the hub
         x, y = self.points[:, 0], self.sense * self.points[:, 1]
@@ -217,6 +251,9 @@ class ReferenceFmu:
         n = self.points.shape[0]
         yv = self.map_nh @ np.concatenate([g_c, g_s])
         lam = yv[:n] + wmd * (yv[n : 2 * n] - yv[:n])
+        if dg is not None:  # the image on the disk grid as its tabulated odd shapes (ground_tables.ground_shapes)
+            for slot, shape in zip(self.ground_slots, self.ground_grid, strict=True):
+                lam[: self.n_grid] += dg[slot] * shape
         scale = self.inputs["rotor_speed"] * self.spec.radius_m
         probes = np.zeros((len(self.spec.probes), 3))
         probes[self.field_slots] = np.column_stack([yv[2 * n : 3 * n], yv[3 * n :], lam])[self.n_grid :] * scale

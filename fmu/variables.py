@@ -23,7 +23,8 @@ VR = {
     "time": 0, "rotor_speed": 1, "air_density": 2, "freestream_x": 3, "freestream_y": 4, "freestream_z": 5,
     "thrust": 6, "roll_moment": 7, "pitch_moment": 8, "blade_azimuth": 9, "radius": 10, "rotation_sense": 11,
     "lambda_0": 20, "lambda_1c": 21, "lambda_1s": 22, "mean_inflow": 23, "wake_skew": 24, "mass_flow": 25,
-    "clamp_count": 26, "disk_inflow": 30, "tau": 10000, "blade_normal_force": 20000, "blade_radii": 30000,
+    "clamp_count": 26, "vrs_model": 12, "ground_height": 13, "ground_normal_x": 14, "ground_normal_y": 15,
+    "ground_normal_z": 16, "disk_inflow": 30, "tau": 10000, "blade_normal_force": 20000, "blade_radii": 30000,
     "disk_grid_r": 40000, "disk_grid_psi": 50000,
 }  # fmt: skip
 #: probe i's u, v, w are VR_PROBE0 + 3 i + (0, 1, 2)
@@ -137,7 +138,7 @@ def variables(spec) -> tuple[Variable, ...]:
     n_tau = model.cos.n_odd + model.sin.n_odd
     v = _flight_inputs(spec)
     if spec.rotor is not None:
-        return tuple(v + _rotor_inputs(spec) + _inflow_outputs(spec) + _rotor_outputs(spec))
+        return tuple(v + _rotor_inputs(spec) + _law_variables(spec) + _inflow_outputs(spec) + _rotor_outputs(spec))
     v += [
         Variable("thrust", VR["thrust"], "input", "continuous", "rotor thrust, positive up the shaft", "N", (0.0,),
                  member="thrust"),
@@ -177,7 +178,34 @@ def variables(spec) -> tuple[Variable, ...]:
         Variable("rotation_sense", VR["rotation_sense"], "parameter", "fixed",
                  "+1 counter-clockwise seen from above, -1 clockwise", "", (1.0,), member="rotation_sense"),
     ]  # fmt: skip
-    return tuple(v + _inflow_outputs(spec))
+    return tuple(v + _law_variables(spec) + _inflow_outputs(spec))
+
+
+#: the ground_height input's start [m]: far beyond 10 R (the ground's fade ends at a hub height of 10 R): no ground
+GROUND_HEIGHT_START = 1.0e4
+
+
+def _law_variables(spec) -> list[Variable]:
+    """The mass-flow law's parameter (both FMUs) and, with ``spec.ground``, the ground plane's inputs."""
+    v = [Variable("vrs_model", VR["vrs_model"], "parameter", "fixed",
+                  "the mass-flow law (docs/theory.md §7.6): 0 momentum theory, 1 Johnson's baseline curve, 2 Johnson's "
+                  "empirical curve with the vortex-ring increment (a whole number)", "", (0.0,), 0.0, 2.0,
+                  member="vrs_model")]  # fmt: skip
+    if not spec.ground:
+        return v
+    hub = HUB_AXES
+    v.append(Variable("ground_height", VR["ground_height"], "input", "continuous",
+                      "height of the hub above the ground plane along its normal (> 0; docs/theory.md §7.5): the "
+                      "ground's image fades out between 6 R and 10 R, a larger value means no ground; the disk's "
+                      "lowest point is kept 0.25 R above the ground (a lower hub is raised to it, counted)", "m",
+                      (GROUND_HEIGHT_START,), member="ground_height"))  # fmt: skip
+    for k, axis in enumerate("xyz"):
+        v.append(Variable(f"ground_normal_{axis}", VR[f"ground_normal_{axis}"], "input", "continuous",
+                          f"the ground plane's unit normal from the hub toward the ground, component along hub {axis} "
+                          f"({hub}; unit length to 1e-6, within 60 deg of the shaft): (0, 0, 1) for level ground "
+                          "under a level rotor", "", (1.0 if axis == "z" else 0.0,), -1.0, 1.0,
+                          member=f"ground_normal[{k}]"))  # fmt: skip
+    return v
 
 
 #: the hub frame, as the descriptions name it

@@ -39,6 +39,15 @@ static Flow rotor_flow(double lambda_m, double mu, double lambda_f)
     return f;
 }
 
+Flow model_rotor_flow(double lambda_m, double mu, double lambda_f) { return rotor_flow(lambda_m, mu, lambda_f); }
+
+/* the mass-flow law of the vrs_model parameter (FixedStepCore.flow_for) */
+static Flow flow_for(const ModelData *m, double lambda_m, double mu, double lambda_f)
+{
+    int law = (int)m->vrs_model;
+    return law ? vrs_flow(lambda_m, mu, lambda_f, law) : rotor_flow(lambda_m, mu, lambda_f);
+}
+
 static void skew_parameter(double lambda_m, double mu, double lambda_f, double *x, double *dx)
 {
     double n = lambda_f + lambda_m, r2, chi, dchi;
@@ -217,6 +226,17 @@ int model_check_inputs(const ModelData *m, char *msg, int len)
         snprintf(msg, len, "rotation_sense = %g must be +1 (counter-clockwise) or -1", m->rotation_sense);
         return -1;
     }
+    if (m->vrs_model != 0.0 && m->vrs_model != 1.0 && m->vrs_model != 2.0) {
+        snprintf(msg, len, "vrs_model = %g must be 0 (momentum theory), 1 (Johnson's baseline) or 2 (Johnson's "
+                 "empirical curve, with the vortex-ring increment)", m->vrs_model);
+        return -1;
+    }
+#if GROUND
+    {
+        GroundGeom g;
+        if (ground_geometry(m, m->beta, &g, msg, len)) return -1;
+    }
+#endif
     if (N_PROBE > 0 && fabs(m->radius - BUILD_RADIUS) > 1e-12 * BUILD_RADIUS) {
         snprintf(msg, len, "radius = %.17g m differs from the build radius %.17g m the probe maps were made for",
                  m->radius, BUILD_RADIUS);
@@ -242,8 +262,71 @@ void model_reset(ModelData *m)
     m->stage_pending[0] = m->stage_pending[1] = 0;
     m->out_trig_valid = 0;
     memset(m->tau_hub, 0, sizeof(m->tau_hub));
+#if GROUND
+    m->lambda_g = m->lambda_g_prev = 0.0;
+    m->has_g_prev = m->ground_on = 0;
+    memset(m->ground_dg, 0, sizeof(m->ground_dg));
+    m->ground_valid = 0;
+#endif
 }
 
+
+/* the steady state with the ground's image and/or the VRS law (FiniteStateModel.steady_rotor_nh): lambda_g the fixed
+ * point of lambda_g -> the image's mean of the steady state at lambda_f + lambda_g, by secant iterations */
+static int steady_at(ModelData *m, const double *tau, const Nondim *d, const GroundGeom *g, double lam_g,
+                     double *lam, Flow *f, double *mean, char *msg, int len)
+{
+    double lf = d->lambda_f + lam_g;
+    int law = (int)m->vrs_model;
+    if (law == 0) {
+        *lam = steady_lambda(tau[I01], d->mu, lf);
+        if (!isfinite(*lam)) { snprintf(msg, len, "no steady mean inflow for C_T = %g", d->ct); return -1; }
+        *f = rotor_flow(*lam, d->mu, lf);
+    } else {
+        *lam = vrs_steady_mean_inflow(2.0 * MEAN_INFLOW_GAIN * tau[I01], d->mu, lf, law);
+        *f = vrs_flow(*lam, d->mu, lf, law);
+    }
+    steady_states(tau, f, m->nh);
+    *mean = 0.0;
+#if GROUND
+    if (g->active) *mean = ground_terms(m, g, m->nh, m->ground_dg);
+#else
+    (void)g;
+#endif
+    return 0;
+}
+
+static int steady_extended(ModelData *m, const double *tau, const Nondim *d, const GroundGeom *g, double *lam, Flow *f,
+                           char *msg, int len)
+{
+    double x0 = 0.0, x1, f0, f1, mean;
+    int it, done = 0;
+    if (steady_at(m, tau, d, g, 0.0, lam, f, &mean, msg, len)) return -1;
+    f0 = mean - x0;
+    x1 = mean;
+    for (it = 0; it < 100; it++) {
+        double next;
+        if (!g->active || f0 == 0.0) { done = 1; break; }
+        if (steady_at(m, tau, d, g, x1, lam, f, &mean, msg, len)) return -1;
+        f1 = mean - x1;
+        /* 1e-14 of lambda_m: a few ulps of the image's mean */
+        if (fabs(f1) <= 1e-14 * fmax(fabs(*lam), fabs(x1)) || f1 == f0) { x0 = x1; done = 1; break; }
+        next = x1 - f1 * (x1 - x0) / (f1 - f0);
+        x0 = x1; x1 = next; f0 = f1;
+    }
+    if (!done || !isfinite(x0)) {
+        snprintf(msg, len, "no steady ground inflow found (mu = %g, lambda_f = %g)", d->mu, d->lambda_f);
+        return -1;
+    }
+    f->clamped += g->clamped;
+    m->clamp_count = f->clamped;   /* as FixedStepCore.initialize_steady's extended state */
+#if GROUND
+    m->ground_on = g->active;
+    m->lambda_g = mean;
+    if (!g->active) memset(m->ground_dg, 0, sizeof(m->ground_dg));
+#endif
+    return 0;
+}
 
 int model_initialize(ModelData *m, char *msg, int len) { return model_initialize_loads(m, NULL, msg, len); }
 
@@ -253,20 +336,29 @@ int model_initialize_loads(ModelData *m, const double *extra, char *msg, int len
     Nondim d;
     Flow f;
     double lam;
+    GroundGeom g;
     if (model_check_inputs(m, msg, len)) return -1;
     if (blade_prepare(m, msg, len)) return -1;
     model_reset(m);
     d = nondimensional(m, 0.0);
     loads(m, &d, extra, tau);
-    lam = steady_lambda(tau[I01], d.mu, d.lambda_f);
-    if (!isfinite(lam)) { snprintf(msg, len, "no steady mean inflow for C_T = %g", d.ct); return -1; }
-    f = rotor_flow(lam, d.mu, d.lambda_f);
+    g.active = g.clamped = 0;
+#if GROUND
+    if (ground_geometry(m, d.beta, &g, msg, len)) return -1;
+#endif
+    if (g.active || m->vrs_model != 0.0) {
+        if (steady_extended(m, tau, &d, &g, &lam, &f, msg, len)) return -1;
+    } else {
+        lam = steady_lambda(tau[I01], d.mu, d.lambda_f);
+        if (!isfinite(lam)) { snprintf(msg, len, "no steady mean inflow for C_T = %g", d.ct); return -1; }
+        f = rotor_flow(lam, d.mu, d.lambda_f);
+        steady_states(tau, &f, m->nh);
+    }
     if (!isfinite(f.v_t) || !isfinite(f.v_m) || !isfinite(d.mu) || !isfinite(d.lambda_f) || !isfinite(d.ct)) {
         snprintf(msg, len, "the inputs overflow the non-dimensional state (mu = %g, lambda_f = %g, C_T = %g)", d.mu,
                  d.lambda_f, d.ct);
         return -1;
     }
-    steady_states(tau, &f, m->nh);
     {
         int i;
         for (i = 0; i < N_ALL; i++) if (!isfinite(m->nh[i])) { snprintf(msg, len, "the steady state is not finite (C_T = %g)", d.ct); return -1; }
@@ -295,15 +387,28 @@ static int moved(const double *key0, const double *key)
 }
 
 /* one internal step of length h = Omega dt in rotor time (inflow_core.stepper.FixedStepCore.step) */
-static int core_step(ModelData *m, const double *tau, double mu, double lf, double h, char *msg, int len)
+static int core_step(ModelData *m, const double *tau, double mu, double lf, double h, const GroundGeom *g, char *msg,
+                     int len)
 {
-    double lam_mid, new_lambda, next_nh[N_ALL], key[4], dx;
+    double lam_mid, new_lambda, next_nh[N_ALL], key[4], dx, lf_flow = lf, lf_mean = lf;
+#if GROUND
+    double lam_g0 = 0.0, lam_g_new = 0.0, dg_new[N_ALL];
+#endif
     double l_cos[N_C * N_C];   /* the cosine set's L(X), when this step forms it (a refresh) */
     int piv[N_MAX], k, i, j, exact, have_l_cos = 0;
     Flow f;
     if (!m->has_prev || m->h_prev <= 0.0) lam_mid = m->lambda_m;
     else lam_mid = m->lambda_m + 0.5 * (h / m->h_prev) * (m->lambda_m - m->lambda_prev);
-    f = rotor_flow(lam_mid, mu, lf);
+#if GROUND
+    if (g->active) {   /* the image's mean of this state under this step's ground, extrapolated like lambda_m */
+        double lam_g_mid;
+        lam_g0 = ground_mean(m, g, m->nh);
+        lam_g_mid = lam_g0;
+        if (m->has_g_prev && m->h_prev > 0.0) lam_g_mid += 0.5 * (h / m->h_prev) * (m->lambda_g - m->lambda_g_prev);
+        lf_flow = lf + lam_g_mid;   /* docs/theory.md §7.5: the image's mean joins the normal flow */
+    }
+#endif
+    f = flow_for(m, lam_mid, mu, lf_flow);
     if (!isfinite(f.v_t) || !isfinite(f.v_m) || !isfinite(f.x)) {
         snprintf(msg, len, "the mass flow overflows (mu = %g, lambda_f = %g)", mu, lf);
         return -1;
@@ -321,6 +426,12 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         set_tables(k, &t);
         if (t.n > 0) advance_set(m, k, &t, tau + k * N_C, &f, h, dx, exact, next_nh + k * N_C);
     }
+#if GROUND
+    if (g->active) {   /* the new state's image, and the normal flow its own lambda_m is consistent with */
+        lam_g_new = ground_terms(m, g, next_nh, dg_new);
+        lf_mean = lf + lam_g_new;
+    }
+#endif
     /* lambda_m = G [L_oo(X)^-1 (M_NH alpha_c)_odd]_(0,1) at the new state's own skew (FiniteStateModel.mean_inflow,
      * FixedStepCore._mean_inflow): the row q = e0^T L_oo^-1 and dq/dX are refreshed every CONSISTENCY_REFRESH
      * steps, or sooner when X has moved by more than CONSISTENCY_MAX_DX, and extrapolated linearly in X in
@@ -357,7 +468,7 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
         lam = MEAN_INFLOW_GAIN * (a + (f.x - m->row_x) * b);
         for (it = 0; it < 2; it++) {
             double x, dx, res;
-            skew_parameter(lam, mu, lf, &x, &dx);
+            skew_parameter(lam, mu, lf_mean, &x, &dx);
             res = lam - MEAN_INFLOW_GAIN * (a + (x - m->row_x) * b);
             lam -= res / (1.0 - MEAN_INFLOW_GAIN * b * dx);
         }
@@ -371,7 +482,15 @@ static int core_step(ModelData *m, const double *tau, double mu, double lf, doub
     m->has_prev = 1;
     m->h_prev = h;
     m->steps++;
-    m->clamp_count += f.clamped;
+    m->clamp_count += f.clamped + g->clamped;
+#if GROUND
+    m->ground_on = g->active;
+    m->has_g_prev = g->active;
+    m->lambda_g = lam_g_new;
+    m->lambda_g_prev = lam_g0;
+    if (g->active) memcpy(m->ground_dg, dg_new, sizeof(dg_new));
+    else memset(m->ground_dg, 0, sizeof(m->ground_dg));
+#endif
     m->skew = f.skew; m->skew_x = f.x; m->v_t = f.v_t; m->v_m = f.v_m;
     return 0;
 }
@@ -386,6 +505,7 @@ int model_step_loads(ModelData *m, double dt, const double *extra, char *msg, in
     double tau[N_ALL], rotated[N_ALL], before_x[N_ALL], before_tau[N_ALL];
     int sample_inside = 0;
     Nondim d;
+    GroundGeom g;
     if (model_check_inputs(m, msg, len)) return -1;
     if (N_WAKE > 0 && m->since_sample + dt - WAKE_SAMPLE_S > SAMPLE_SNAP) {
         /* the next wake sample falls inside this step: keep its start, to interpolate at the sample's time */
@@ -406,7 +526,11 @@ int model_step_loads(ModelData *m, double dt, const double *extra, char *msg, in
     }
     loads(m, &d, extra, tau);
     m->mu = d.mu; m->lambda_f = d.lambda_f;
-    if (core_step(m, tau, d.mu, d.lambda_f, m->rotor_speed * dt, msg, len)) return -1;
+    g.active = g.clamped = 0;
+#if GROUND
+    if (ground_geometry(m, m->beta, &g, msg, len)) return -1;
+#endif
+    if (core_step(m, tau, d.mu, d.lambda_f, m->rotor_speed * dt, &g, msg, len)) return -1;
     if (N_WAKE > 0) {   /* the loads in hub axes: the wake's adjoint terms; a sample every WAKE_SAMPLE_S */
         double after_x[N_ALL], excess;
         int i;
@@ -458,6 +582,9 @@ void model_outputs(ModelData *m)
 {
     double hub_nh[N_ALL], lam[MAP_NH_W], field[MAP_FIELD_W], lam_scale = m->rotor_speed * m->radius;
     double sin_chi = sin(m->skew), cb = cos(m->beta), sb = sin(m->beta);
+#if GROUND
+    double dg_hub[N_ALL];
+#endif
     int i;
     if (!m->out_trig_valid || m->out_trig_beta != m->beta) {   /* cos, sin of -m beta: the wind turns rarely */
         harmonic_trig(-m->beta, m->out_cm, m->out_sm);
@@ -469,12 +596,30 @@ void model_outputs(ModelData *m)
     m->lambda_0 = sqrt(3.0) * hub_nh[I01];
     m->lambda_1c = I12C >= 0 ? sqrt(7.5) * hub_nh[I12C] : 0.0;
     m->lambda_1s = N_S > 0 && I12S >= 0 ? sqrt(7.5) * hub_nh[N_C + I12S] : 0.0;
+#if GROUND
+    if (m->ground_on) {   /* plus the image's Galerkin coefficients (docs/theory.md §7.5) */
+        rotate_states_by(m->ground_dg, dg_hub, m->out_cm, m->out_sm);
+        m->lambda_0 = sqrt(3.0) * (hub_nh[I01] + dg_hub[I01]);
+        if (I12C >= 0) m->lambda_1c = sqrt(7.5) * (hub_nh[I12C] + dg_hub[I12C]);
+        if (N_S > 0 && I12S >= 0) m->lambda_1s = sqrt(7.5) * (hub_nh[N_C + I12S] + dg_hub[N_C + I12S]);
+    }
+#endif
     if (m->rotation_sense < 0)   /* mirror y */
         for (i = 0; i < N_S; i++) hub_nh[N_C + i] = -hub_nh[N_C + i];
     /* the field maps times M_NH^-1, applied to M_NH alpha (1e3 times less rounding than through alpha for (12, 8)),
      * stored by state (generate.tables): NH w at every output point; MD w, u and v at the field probes.  The disk
      * grid is on the disk (eta = 0), where the MD weight is 0 (docs/theory.md §4.5): NH w alone */
     output_maps(hub_nh, lam, field);
+#if GROUND
+    if (m->ground_on) {   /* the image on the disk as its tabulated odd shapes (ground_tables.ground_grid) */
+        int r;
+        if (m->rotation_sense < 0) for (i = 0; i < N_S; i++) dg_hub[N_C + i] = -dg_hub[N_C + i];
+        for (r = 0; r < G_RC + G_RS; r++) {
+            double c = dg_hub[T_GROUND_SLOT[r]];
+            for (i = 0; i < N_GRID; i++) lam[i] += c * T_GROUND_GRID[r * N_GRID + i];
+        }
+    }
+#endif
     for (i = 0; i < N_GRID; i++) m->disk_w[i] = lam[i] * lam_scale;
     for (i = 0; i < N_FIELD; i++) {
         int o = N_GRID + i, p = T_PROBE_SLOT[i];

@@ -24,8 +24,12 @@ typedef struct {
     double rotor_speed, air_density, freestream[3], thrust, roll_moment, pitch_moment;
     double tau_in[N_TAU > 0 ? N_TAU : 1];   /* optional loads tau (docs/theory.md §2.3) of the odd states, rotor azimuth */
     double blade_force[NB > 0 ? NB * NR : 1], blade_azimuth;   /* optional running loads [N/m] (blade.c) */
+#if GROUND
+    double ground_height, ground_normal[3];   /* hub above the ground plane [m]; its unit normal, hub axes (ground.c) */
+#endif
     /* parameters */
     double radius, rotation_sense, blade_radii[NR > 0 ? NR : 1];
+    double vrs_model;   /* the mass-flow law: 0 momentum theory, 1 Johnson's baseline, 2 with the vortex-ring increment */
     /* the blade loads' projection rows (1/2) phi(r_j) dr_j / pi_m per tau element, at the blade_radii (blade.c) */
     double blade_rows[NR > 0 ? N_TAU * NR : 1];
     /* states (wind frame of docs/conventions.md, model orientation) */
@@ -35,6 +39,13 @@ typedef struct {
     double row[N_CO], drow[N_CO], row_x;  /* mean-inflow row e0^T L_oo^-1 and its X-derivative */
     int have_row;
     double beta;           /* wind azimuth of the states [rad] */
+#if GROUND
+    /* the image's mean normal velocity on the disk at this state and at the previous one under the same ground (the
+     * midpoint extrapolation of the mass flow), and its odd Galerkin coefficients (wind frame, for the outputs and
+     * the rotor FMU's blades) when the last step had a ground (ground_on) */
+    double lambda_g, lambda_g_prev, ground_dg[N_C + N_S];
+    int has_g_prev, ground_on;
+#endif
     long steps;
     long clamp_count;
     /* last evaluation */
@@ -80,6 +91,11 @@ typedef struct {
      * each, and solve that set's stages through the LU meanwhile (model.c: make_pending_tables) */
     double stage_lu[2][N_MAX * N_MAX];
     int stage_piv[2][N_MAX], stage_pending[2];
+#if GROUND
+    /* the ground maps interpolated at ground_key = (clearance, tilt) (ground.c; a cache, a function of its key) */
+    double ground_maps[G_ENTRIES], ground_key[2];
+    int ground_valid;
+#endif
     /* cos and sin of -m beta for the outputs' rotation to the hub, at beta = out_trig_beta (a cache) */
     double out_cm[M_MAX + 1], out_sm[M_MAX + 1], out_trig_beta;
     int out_trig_valid;

@@ -28,6 +28,23 @@ typedef struct {
 typedef struct { double v_t, v_m, skew, x; int clamped; } Flow;
 
 void set_tables(int k, SetTables *t);
+/* momentum theory's mass flow (FiniteStateModel.rotor_flow) */
+Flow model_rotor_flow(double lambda_m, double mu, double lambda_f);
+
+/* vrs.c: Johnson's curve as a mass-flow law (inflow_core.vrs; model 1 baseline, 2 empirical) and its steady mean
+ * inflow for C_T; the C1 ramp t^2 (3 - 2t) of the curve's and the ground's fades */
+Flow vrs_flow(double lambda_m, double mu, double lambda_f, int model);
+double vrs_steady_mean_inflow(double ct, double mu, double lambda_f, int model);
+double c1_ramp(double t);
+
+/* ground.c: a validated ground in the wind frame of azimuth beta (height [R], unit normal, fade weight, clearance
+ * [R], tilt and tilt azimuth [rad], clamp uses); the image's mean and terms (docs/theory.md §7.5) */
+typedef struct { double h, n[3], weight, c, tilt, phi; int clamped, active; } GroundGeom;
+#if GROUND
+int ground_geometry(const ModelData *m, double beta, GroundGeom *g, char *msg, int len);
+double ground_mean(ModelData *m, const GroundGeom *g, const double *nh);
+double ground_terms(ModelData *m, const GroundGeom *g, const double *nh, double *dg);
+#endif
 void influence(const SetTables *t, double x, double *L, int derivative);
 void matvec(int n, const double *a, const double *x, double *y);
 /* y = A x for a sparse A of n rows; x and y must not overlap */

@@ -1,0 +1,260 @@
+"""The FMU's ground plane and vortex-ring option (docs/theory.md §7.5, §7.6; fmu/ground_tables.py, runtime/ground.c,
+runtime/vrs.c): the FMU equals its numpy oracle with the ground on, the tables equal the core's maps to their stated
+interpolation error, the ground-less behaviour is unchanged to the bit, and bad input is refused."""
+
+import math
+
+import numpy as np
+import pytest
+from fmpy.fmi1 import FMICallException
+from fmu_host import instantiate3
+from rotor_inflow_fmu.generate import VR, VR_PROBE0, FmuSpec
+from rotor_inflow_fmu.ground_tables import TabulatedGround, ground_rows
+from rotor_inflow_fmu.reference import MANOEUVRE_PROBES, ReferenceFmu, manoeuvre
+
+from inflow_core.ground import GroundGeometry, ground_geometry
+from inflow_core.model import FiniteStateModel
+
+OUTS = ["lambda_0", "lambda_1c", "lambda_1s", "mean_inflow", "wake_skew", "mass_flow"]
+R = 6.7056  # the specs' radius [m]: the AH-1S's
+
+
+@pytest.fixture(scope="module")
+def fmus(fmu_build):
+    base = dict(odd=4, even=2, step_s=0.002, probes=MANOEUVRE_PROBES)
+    specs = {"ground": FmuSpec(**base, ground=True), "plain": FmuSpec(**base)}
+    return {k: (s, fmu_build(s)) for k, s in specs.items()}
+
+
+def _hover(t: float) -> dict:
+    return dict(rotor_speed=33.93, air_density=1.225, thrust=40000.0 + 4000.0 * math.sin(2.0 * t),
+                roll_moment=500.0 * math.sin(t), pitch_moment=-800.0 * math.cos(1.3 * t))  # fmt: skip
+
+
+def _run(spec, path, inputs, duration=2.0, comm=0.02, params=None, sense=1.0):
+    """The worst relative difference FMU against oracle over the run (as tests/test_fmu.py: outputs relative to
+    max(|want|, 1e-3), the disk grid and the probes relative to their largest), and the last outputs and clamps."""
+    fmu = instantiate3(path)
+    ref = ReferenceFmu(spec, rotation_sense=sense)
+    fmu.enterInitializationMode(startTime=0.0)
+    fixed = dict(params or {}, rotation_sense=sense)
+    fmu.setFloat64([VR[k] for k in fixed], list(fixed.values()))
+    ref.inputs.update(fixed)
+
+    def set_inputs(t):
+        d = inputs(t)
+        fmu.setFloat64([VR[k] for k in d], list(d.values()))
+        ref.inputs.update(d)
+
+    set_inputs(0.0)
+    fmu.exitInitializationMode()
+    ref.initialize()
+    worst = 0.0
+    n_p = len(spec.probes)
+    for k in range(int(round(duration / comm)) + 1):
+        if k:
+            set_inputs(k * comm)
+            fmu.doStep((k - 1) * comm, comm)
+            ref.do_step(comm)
+        o = ref.outputs()
+        got = np.array(fmu.getFloat64([VR[n] for n in OUTS]))
+        want = np.array([o[n] for n in OUTS])
+        worst = max(worst, np.max(np.abs(got - want) / np.maximum(np.abs(want), 1e-3)))
+        disk = np.array(fmu.getFloat64([VR["disk_inflow"]], 64))
+        worst = max(worst, np.max(np.abs(disk - o["disk_inflow"])) / np.max(np.abs(o["disk_inflow"])))
+        probes = np.array(fmu.getFloat64(list(range(VR_PROBE0, VR_PROBE0 + 3 * n_p)))).reshape(n_p, 3)
+        worst = max(worst, np.max(np.abs(probes - o["probes"])) / np.max(np.abs(o["probes"])))
+        assert fmu.getInt64([VR["clamp_count"]])[0] == o["clamp_count"], k
+    clamps = fmu.getInt64([VR["clamp_count"]])[0]
+    fmu.terminate()
+    fmu.freeInstance()
+    return worst, dict(zip(OUTS, got, strict=True)), clamps
+
+
+# 1e-12: the oracle runs the C's own operations (the tables' interpolation, the rotations, the secant steady state);
+# what differs is the summation order of the dot products, as in tests/test_fmu.py's (4, 2) bound
+
+
+@pytest.mark.parametrize("height_r", [0.2, 0.5, 1.0, 3.0, 7.0])
+def test_hover_at_heights_equals_the_oracle(fmus, height_r):
+    """0.2 R is below the minimum clearance (raised to 0.25 R, counted every step); 7 R is inside the fade."""
+    spec, path = fmus["ground"]
+    worst, out, clamps = _run(spec, path, lambda t: dict(_hover(t), ground_height=height_r * R))
+    assert worst <= 1e-12
+    if height_r < 0.25:
+        assert clamps == 1000 + 1  # one an internal step (10 a doStep) and the initialisation's
+    else:
+        assert clamps == 0
+
+
+def test_ground_effect_raises_the_states_mean_and_lowers_the_total_inflow(fmus):
+    """docs/theory.md §7.5: in steady hover λ̄_g = k λ_m (k < 0) and λ_m²(1 + k) = C_T/2, so λ_m rises above
+    momentum theory's while λ_0 (the state's plus the image's projection) falls below it."""
+    spec, path = fmus["ground"]
+    thrust = dict(rotor_speed=33.93, air_density=1.225, thrust=40000.0)
+    _, ige, _ = _run(spec, path, lambda t: dict(thrust, ground_height=0.75 * R), duration=0.02)
+    _, oge, _ = _run(spec, path, lambda t: dict(thrust), duration=0.02)
+    assert ige["mean_inflow"] > oge["mean_inflow"]
+    assert ige["lambda_0"] < oge["lambda_0"]
+
+
+def test_takeoff_ramp_through_the_fade_equals_the_oracle(fmus):
+    """The hub from 0.3 R to 12 R in 4 s (a new map every step, through the fade and out of it) in the scripted
+    manoeuvre's forward flight and sideslip (the wind frame turns every step)."""
+    spec, path = fmus["ground"]
+
+    def inputs(t):
+        return dict(manoeuvre(t + 4.0), ground_height=(0.3 + 11.7 * min(t / 4.0, 1.0)) * R)
+
+    worst, _, _ = _run(spec, path, inputs, duration=5.0)
+    assert worst <= 1e-12
+
+
+@pytest.mark.parametrize("sense", [1.0, -1.0])
+def test_tilted_ground_equals_the_oracle(fmus, sense):
+    """A ground 25° from the shaft toward the nose-right quadrant at 1 R, in the manoeuvre's sideslip: the tilt
+    azimuth in the wind frame moves every step."""
+    spec, path = fmus["ground"]
+    t = math.radians(25.0)
+    n = (math.sin(t) * math.cos(0.6), math.sin(t) * math.sin(0.6), math.cos(t))
+
+    def inputs(time):
+        return dict(manoeuvre(time + 5.0), ground_height=1.0 * R, ground_normal_x=n[0], ground_normal_y=n[1],
+                    ground_normal_z=n[2])  # fmt: skip
+
+    worst, _, _ = _run(spec, path, inputs, duration=3.0, sense=sense)
+    assert worst <= 1e-12
+
+
+@pytest.mark.parametrize("law", [1.0, 2.0])
+def test_vortex_ring_option_in_a_descent_equals_the_oracle(fmus, law):
+    """vrs_model 1 and 2 in a descent from hover into the vortex-ring state (v_z down to −1.2 v_h at μ ≈ 0.02),
+    with the ground on for law 2 (both extensions in one step)."""
+    spec, path = fmus["ground"]
+    v_h = math.sqrt(40000.0 / (2 * 1.225 * math.pi * R * R))
+
+    def inputs(t):
+        d = dict(_hover(t), freestream_z=-1.2 * v_h * min(t / 1.5, 1.0), freestream_x=-2.0)
+        if law == 2.0:
+            d["ground_height"] = 4.0 * R
+        return d
+
+    worst, out, _ = _run(spec, path, inputs, duration=3.0, params={"vrs_model": law})
+    # law 1 stays on momentum theory's branch here (the curve's shortcut): 1e-12 as above.  Law 2's increment takes
+    # V_m from a central difference of step 1e-6 (inflow_core.vrs._DIFF_STEP), which amplifies rounding 1e6 times:
+    # the oracle itself moves by 3.1e-9 over this run when curve_thrust's root is moved by one ulp (measured), and
+    # the C's hypot and Python's differ by an ulp; so 1e-8
+    assert worst <= (1e-12 if law == 1.0 else 1e-8)
+    _, plain, _ = _run(spec, path, inputs, duration=3.0)
+    assert out["mean_inflow"] != plain["mean_inflow"]  # the option is in effect
+
+
+def test_no_ground_is_the_ground_less_fmu_to_the_bit(fmus):
+    """ground_height at its start (1e4 m) and at 10 R (the fade's end): every output of the 20 s manoeuvre equals
+    the FMU built without the ground inputs, bit for bit."""
+    series = {}
+    for name, extra in (("plain", {}), ("ground", {}), ("edge", {"ground_height": 10.0 * R})):
+        spec, path = fmus["plain" if name == "plain" else "ground"]
+        fmu = instantiate3(path)
+        fmu.enterInitializationMode(startTime=0.0)
+        fmu.setFloat64([VR[k] for k in manoeuvre(0.0)], list(manoeuvre(0.0).values()))
+        if extra:
+            fmu.setFloat64([VR[k] for k in extra], list(extra.values()))
+        fmu.exitInitializationMode()
+        rows = []
+        for k in range(1000):
+            d = manoeuvre(k * 0.02)
+            fmu.setFloat64([VR[n] for n in d], list(d.values()))
+            fmu.doStep(k * 0.02, 0.02)
+            rows.append(fmu.getFloat64([VR[n] for n in OUTS]) + fmu.getFloat64([VR["disk_inflow"]], 64)
+                        + fmu.getFloat64(list(range(VR_PROBE0, VR_PROBE0 + 9))))  # fmt: skip
+        series[name] = rows
+        fmu.freeInstance()
+    assert series["ground"] == series["plain"]
+    assert series["edge"] == series["plain"]
+
+
+@pytest.mark.parametrize(
+    ("values", "when"),
+    [
+        ({"ground_normal_z": 0.999}, "init"),  # not unit length (1e-3 off)
+        ({"ground_normal_x": 1e-5}, "init"),  # 5e-11 off: accepted below
+        ({"ground_normal_x": 0.9, "ground_normal_z": math.sqrt(1 - 0.81)}, "init"),  # 64° from the shaft
+        ({"ground_height": 0.0}, "init"),
+        ({"ground_height": -3.0}, "init"),
+        ({"vrs_model": 3.0}, "init"),
+        ({"vrs_model": 1.5}, "init"),
+        ({"ground_normal_z": 1.0 + 2e-6}, "step"),
+        ({"ground_height": -1.0}, "step"),
+    ],
+)
+def test_bad_ground_or_law_is_refused(fmus, values, when):
+    _, path = fmus["ground"]
+    fmu = instantiate3(path)
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.setFloat64([VR["thrust"]], [40000.0])
+    accepted = "ground_normal_x" in values and values["ground_normal_x"] == 1e-5
+    if when == "init":
+        fmu.setFloat64([VR[k] for k in values], list(values.values()))
+        if accepted:
+            fmu.exitInitializationMode()  # 1 + 5e-11 is unit length to 1e-6
+            fmu.doStep(0.0, 0.02)
+        else:
+            with pytest.raises(FMICallException):
+                fmu.exitInitializationMode()
+    else:
+        fmu.exitInitializationMode()
+        fmu.doStep(0.0, 0.02)
+        fmu.setFloat64([VR[k] for k in values], list(values.values()))
+        with pytest.raises(FMICallException):
+            fmu.doStep(0.02, 0.02)
+    fmu.freeInstance()
+
+
+def test_nan_ground_input_is_refused(fmus):
+    _, path = fmus["ground"]
+    fmu = instantiate3(path)
+    fmu.enterInitializationMode(startTime=0.0)
+    for name in ("ground_height", "ground_normal_x", "ground_normal_z"):
+        with pytest.raises(FMICallException):
+            fmu.setFloat64([VR[name]], [float("nan")])
+    fmu.freeInstance()
+
+
+def test_tables_equal_the_cores_maps_to_their_interpolation_error():
+    """TabulatedGround (the C's maps) against GroundInterference.maps, (4, 2), over random clearances 0.25-7 R,
+    tilts 0-60° and tilt azimuths, on random products: the tabulated rows and λ̄_g within 1e-3 of the largest term
+    (measured 1.7e-4 and 1.0e-4, at a level ground at c = 1.4 R and at c = 0.84 R, tilt 48°): the interpolation of
+    ground_tables, 24 clearance × 7 tilt nodes; the rotation to the tilt azimuth is exact (its error is the
+    interpolation's, at any φ)."""
+    model = FiniteStateModel(4, 2)
+    exact, table = model.ground_interference(), TabulatedGround(model)
+    rows_c, rows_s = ground_rows(model)
+    rng = np.random.default_rng(1)
+    worst = worst_mean = 0.0
+    for k in range(12):
+        tilt = math.radians(rng.uniform(0, 60)) if k % 3 else 0.0
+        phi = rng.uniform(-math.pi, math.pi) if tilt else 0.0
+        c = math.exp(rng.uniform(math.log(0.25), math.log(7.0)))
+        n = (math.sin(tilt) * math.cos(phi), math.sin(tilt) * math.sin(phi), math.cos(tilt))
+        geom = ground_geometry(c + math.sin(tilt), n)
+        g_c, g_s = rng.standard_normal(model.cos.size), rng.standard_normal(model.sin.size)
+        ex, ta = exact.terms(g_c, g_s, geom), table.terms(g_c, g_s, geom)
+        scale = max(np.abs(ex[0]).max(), np.abs(ex[1]).max(), abs(ex[2]))
+        worst = max(worst, np.abs(ex[0][rows_c] - ta[0][rows_c]).max() / scale,
+                    np.abs(ex[1][rows_s] - ta[1][rows_s]).max() / scale)  # fmt: skip
+        worst_mean = max(worst_mean, abs(ex[2] - ta[2]) / abs(ex[2]))
+    assert worst <= 1e-3
+    assert worst_mean <= 1e-3
+
+
+def test_tilted_maps_decouple_the_sets_at_zero_azimuth():
+    """ground_tables tabulates only the cos-from-cos and sin-from-sin blocks at φ = 0: the others are rounding."""
+    model = FiniteStateModel(4, 2)
+    n_c = model.cos.size
+    t = math.radians(40.0)
+    rc, rs, mean = model.ground_interference().maps(GroundGeometry(0.6 + math.sin(t), (math.sin(t), 0.0, math.cos(t))))
+    big = max(np.abs(rc).max(), np.abs(rs).max())
+    assert np.abs(rc[:, n_c:]).max() <= 1e-12 * big  # measured 1e-15 relative: rounding of the quadrature
+    assert np.abs(rs[:, :n_c]).max() <= 1e-12 * big
+    assert np.abs(mean[n_c:]).max() <= 1e-12 * np.abs(mean).max()
