@@ -73,6 +73,17 @@ class ReferenceRotorFmu:
         self.inputs.update(rotor_speed=spec.default_rotor_speed, air_density=1.225, freestream_x=0.0,
                            freestream_y=0.0, freestream_z=0.0, speed_of_sound=SPEED_OF_SOUND_ISA,
                            hub_specific_force_z=-STANDARD_GRAVITY)  # fmt: skip
+        if spec.ground:
+            from .ground_tables import ground_shapes, odd_shape
+            from .variables import GROUND_HEIGHT_START
+
+            self.ground_slots = ground_shapes(model, r_bar, np.zeros_like(r_bar))[0]
+            states = model.cos.states + model.sin.states
+            self.ground_m = [states[s][0] for s in self.ground_slots]
+            self.ground_elem = [odd_shape(*states[s], r_bar) for s in self.ground_slots]
+            self.inputs.update(ground_height=GROUND_HEIGHT_START, ground_normal_x=0.0, ground_normal_y=0.0,
+                               ground_normal_z=1.0)  # fmt: skip
+        self.inputs["vrs_model"] = 0.0
         self.mach_clamps = 0
         self.trim_residual = 0.0
         self.trim_revolutions = 0
@@ -100,7 +111,14 @@ class ReferenceRotorFmu:
         np.add.at(a, self.m_cos, self.shape_cos * g_c[:, None])
         np.add.at(b, self.m_sin, self.shape_sin * g_s[:, None])
         scale = self.inputs["rotor_speed"] * self.rotor.radius_m
-        return InflowHarmonics(a * scale, b * scale)
+        a, b = a * scale, b * scale
+        st = fmu.core.state
+        if st.ground_nh is not None:  # the ground's image at the elements as its odd shapes (ground_tables)
+            d = np.concatenate(rotate_states(fmu.model, *st.ground_nh, -fmu.beta))
+            n_c = fmu.model.cos.size
+            for slot, m, shape in zip(self.ground_slots, self.ground_m, self.ground_elem, strict=True):
+                (a if slot < n_c else b)[m] += (d[slot] * scale) * shape
+        return InflowHarmonics(a, b)
 
     def internal_step(self, dt: float):
         """One coupled internal step of dt [s] (module docstring, steps 1–4); returns the blades' BladeLoads."""
@@ -114,8 +132,11 @@ class ReferenceRotorFmu:
 
     def _pass_inputs(self) -> None:
         i, f = self.inputs, self.inflow.inputs
-        for k in ("rotor_speed", "air_density", "freestream_x", "freestream_y", "freestream_z"):
+        for k in ("rotor_speed", "air_density", "freestream_x", "freestream_y", "freestream_z", "vrs_model"):
             f[k] = i[k]
+        if self.spec.ground:
+            for k in ("ground_height", "ground_normal_x", "ground_normal_y", "ground_normal_z"):
+                f[k] = i[k]
         f["thrust"] = f["roll_moment"] = f["pitch_moment"] = 0.0
 
     def _march(self, steps: int, dt: float) -> None:

@@ -258,3 +258,43 @@ def test_tilted_maps_decouple_the_sets_at_zero_azimuth():
     assert np.abs(rc[:, n_c:]).max() <= 1e-12 * big  # measured 1e-15 relative: rounding of the quadrature
     assert np.abs(rs[:, :n_c]).max() <= 1e-12 * big
     assert np.abs(mean[n_c:]).max() <= 1e-12 * np.abs(mean).max()
+
+
+# ---- the rotor FMU (hub axes: the ground inputs are the inflow FMU's; the blades see the image as its odd shapes) ----
+
+
+def _rotor_spec():
+    import test_fmu_rotor as tr
+
+    return tr, FmuSpec(odd=4, even=2, step_s=0.002, rotor=tr._rotor("teetering", 1.0, 8), ground=True)
+
+
+def test_rotor_fmu_with_the_ground_equals_its_oracle(fmu_build, monkeypatch):
+    """test_fmu_rotor's manoeuvre with the hub at 0.8 R rising to 1.6 R over a ground tilted 10° (the wind frame
+    turns with the sideslip): every output within 1e-10 of its peak, test_fmu_rotor's bound for the same operations."""
+    tr, spec = _rotor_spec()
+    base = tr.manoeuvre
+    t10 = math.radians(10.0)
+
+    def with_ground(t, rotor):
+        return dict(base(t, rotor), ground_height=(0.8 + 1.6 * t) * rotor.radius_m, ground_normal_x=math.sin(t10),
+                    ground_normal_y=0.0, ground_normal_z=math.cos(t10))  # fmt: skip
+
+    monkeypatch.setattr(tr, "manoeuvre", with_ground)
+    got, want, clamps = tr._run_pair(spec, fmu_build(spec), 0.5, 1 / 60, monkeypatch)
+    assert tr._worst(got, want) <= 1e-10
+    assert clamps[0] == clamps[1]
+
+
+def test_rotor_fmu_thrust_rises_in_ground_effect(fmu_build):
+    """At the same collective in hover, the trimmed thrust coefficient is larger at 0.75 R above the ground than
+    without it (the image's upwash at the blades lowers their inflow: docs/theory.md §7.5)."""
+    tr, spec = _rotor_spec()
+    path = fmu_build(spec)
+    ct = {}
+    for name, height in (("ige", 0.75 * spec.rotor.radius_m), ("oge", 1e4)):
+        fmu = instantiate3(path)
+        tr._start(fmu, spec, dict(theta_0=0.2, ground_height=height), trim=20)
+        ct[name] = fmu.getFloat64([tr.VR_ROTOR["thrust_coefficient"]])[0]
+        fmu.freeInstance()
+    assert ct["ige"] > 1.02 * ct["oge"]

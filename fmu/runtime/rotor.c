@@ -104,6 +104,19 @@ static int coupled_step(ModelData *m, double dt, RotorBladeLoads *out, char *msg
     if (check_inputs(m, msg, len)) return -1;
     rotate_states(m->nh, hub, -m->beta);   /* M_NH alpha, wind frame -> the rotor's own azimuth, hub-fixed */
     rotor_inflow_harmonics(&RC, hub, m->rotor_speed * m->radius, w_cos, w_sin);
+#if GROUND
+    if (m->ground_on) {   /* the ground's image at the elements: its odd shapes of m <= GROUND_MAX_M (ground_tables) */
+        double dg_hub[N_ALL];
+        int r, e;
+        rotate_states(m->ground_dg, dg_hub, -m->beta);
+        for (r = 0; r < G_RC + G_RS; r++) {
+            int slot = T_GROUND_SLOT[r];
+            double c = dg_hub[slot] * (m->rotor_speed * m->radius);
+            double *w = (slot < N_C ? w_cos : w_sin) + T_GROUND_M[r] * ROTOR_NE;
+            for (e = 0; e < ROTOR_NE; e++) w[e] += c * T_GROUND_ELEM[r * ROTOR_NE + e];
+        }
+    }
+#endif
     blade_inputs(m, &in);
     if (rotor_blades_step(&RC, &st, &in, dt, w_cos, w_sin, out, tau, msg, len)) return -1;
     if (model_step_loads(m, dt, tau, msg, len)) return -1;
