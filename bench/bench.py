@@ -116,12 +116,39 @@ def run_bench(quick: bool = False) -> dict:
         "fmu_instance_bytes": instance,
         "quick": quick,
     }
+    figures.update(ground_bench(steps, c_median))
     frame = jsbsim_frame_us(500 if quick else 5000)
     if frame is not None:
         figures["jsbsim_frame_us_median"] = frame["median"]
         figures["jsbsim_frame_us_p99"] = frame["p99"]
         figures["c_step_over_jsbsim_frame"] = c_median / frame["median"]
     return figures
+
+
+def ground_bench(steps: int, plain_c_us: float) -> dict:
+    """The inflow FMU built with the ground (FmuSpec.ground, its build timed: the tables' numpy) from the same C host
+    in the same run as ``run_bench``'s: hub 1 R above level ground (the maps interpolated once, then cached), rising
+    at 2 m/s from 0.5 R (new maps every step), and ground_height 1e4 m (no ground: the step without it)."""
+    spec = FmuSpec(odd=12, even=8, step_s=1.0 / 120.0, probes=PROBES, ground=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        path = build_fmu(spec, Path(tmp) / "ground.fmu")
+        build_s = time.perf_counter() - t0
+        from fmpy import extract
+
+        binary = f"{extract(path)}/binaries/x86_64-linux/rotor_inflow.so"
+        host = compile_host(Path(tmp) / "host3")
+        r = spec.radius_m
+
+        def timed(*extra) -> float:
+            out = subprocess.run([str(host), binary, spec.token(), str(steps), str(spec.step_s), "--time", *extra],
+                                 capture_output=True, text=True, check=True).stdout.split()  # fmt: skip
+            return float(out[1]) / 1e3
+
+        held, ramp, off = timed("--ground", str(r)), timed("--ground-ramp", str(0.5 * r)), timed("--ground", "1e4")
+    return {"ground_fmu_build_s": build_s, "ground_step_c_us_median": held, "ground_ramp_step_c_us_median": ramp,
+            "ground_off_step_c_us_median": off, "ground_step_over_inflow_step": held / plain_c_us,
+            "ground_ramp_step_over_inflow_step": ramp / plain_c_us}  # fmt: skip
 
 
 def flops_per_step(model, n_grid: int, n_field_probes: int) -> float:

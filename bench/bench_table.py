@@ -89,6 +89,12 @@ def markdown(f: dict) -> str:
         "|---|---|---|---|---|",
         _row("C doStep from a C host (no Python)", f["inflow_step_c_us_median"], f["inflow_step_c_us_p99"], "µs",
              "136 states, 64 disk points, 8 probes above the disk"),
+        _row("C doStep, ground 1 R below (FmuSpec.ground)", f.get("ground_step_c_us_median"), None, "µs",
+             f"the same with the ground's image, maps cached: {f.get('ground_step_over_inflow_step', 0):.2f}× the "
+             "step without it"),
+        _row("C doStep, ground rising 2 m/s", f.get("ground_ramp_step_c_us_median"), None, "µs",
+             f"new maps every step (a takeoff): {f.get('ground_ramp_step_over_inflow_step', 0):.2f}× the step "
+             "without it"),
         _row("doStep through fmpy", f["fmpy_step_us_median"], f["fmpy_step_us_p99"], "µs",
              "the same, plus fmpy's ctypes call"),
         _row("numpy core step", f["numpy_step_us_median"], f["numpy_step_us_p99"], "µs",

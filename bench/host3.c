@@ -1,7 +1,9 @@
 /* A minimal FMI 3.0 co-simulation host with no Python: dlopen the binary, run a scripted manoeuvre, print the
  * outputs as round-trip decimals (one line per communication point), and time fmi3DoStep.
  * usage: host3 BINARY TOKEN N_STEPS COMM_STEP [--time] [--rotor]
- * --rotor: the rotor FMU (fmu build --rotor): blade pitch instead of thrust and moments, the hub loads printed too */
+ * --rotor: the rotor FMU (fmu build --rotor): blade pitch instead of thrust and moments, the hub loads printed too
+ * --ground H: an FMU built with the ground (FmuSpec.ground): the hub H m above level ground, held (the maps cached)
+ * --ground-ramp H: the same, the hub rising from H at 2 m/s (new maps every step: a takeoff) */
 #include <dlfcn.h>
 #include <math.h>
 #include <stdio.h>
@@ -34,7 +36,8 @@ int main(int argc, char **argv)
     fmi3Instance inst;
     long n, k, n_steps;
     double h, *times;
-    int timing = 0, rotor = 0, n_out;
+    int timing = 0, rotor = 0, n_out, ground = 0, ground_ramp = 0;
+    double ground_m = 0.0;
     /* the inflow FMU's inputs (rotor speed, density, free stream, thrust, moments) and outputs (the lambda's, flow);
      * the rotor FMU's: theta_0, theta_1c, theta_1s in place of thrust and moments, and the hub loads, torque and
      * power after the inflow's outputs */
@@ -47,6 +50,11 @@ int main(int argc, char **argv)
     for (k = 5; k < argc; k++) {
         if (strcmp(argv[k], "--time") == 0) timing = 1;
         else if (strcmp(argv[k], "--rotor") == 0) rotor = 1;
+        else if ((strcmp(argv[k], "--ground") == 0 || strcmp(argv[k], "--ground-ramp") == 0) && k + 1 < argc) {
+            ground_ramp = strcmp(argv[k], "--ground-ramp") == 0;
+            ground_m = atof(argv[++k]);
+            ground = 1;
+        }
         else { fprintf(stderr, "unknown option %s\n", argv[k]); return 2; }
     }
     n_out = rotor ? 14 : 6;
@@ -77,6 +85,11 @@ int main(int argc, char **argv)
                 in[7] = -0.03 * cos(0.5 * t);
             }
             if (fmi3SetFloat64(inst, rotor ? in_vr_rotor : in_vr, 8, in, 8) != fmi3OK) return 5;
+            if (ground) {   /* VR 13: ground_height (fmu/variables.py) */
+                const fmi3ValueReference vr_ground = 13;
+                double height = ground_m + (ground_ramp ? 2.0 * t : 0.0);
+                if (fmi3SetFloat64(inst, &vr_ground, 1, &height, 1) != fmi3OK) return 5;
+            }
             if (k == 0) { if (fmi3ExitInitializationMode(inst) != fmi3OK) return 6; continue; }
             {
                 double t0 = now_ns();

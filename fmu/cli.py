@@ -97,6 +97,9 @@ def register(sub) -> None:
                    help="rotor.toml or a shipped rotor's name (ah1s, elliott): build the rotor FMU, the rotor's blades "
                         "and hub coupled to the inflow in every internal step (docs/rotor_fmu.md); the rotor fixes "
                         "the blades and the radius")
+    b.add_argument("--ground", action="store_true",
+                   help="the ground plane's inputs ground_height and ground_normal_x/y/z (docs/theory.md §7.5; the "
+                        "image's tables take about 2 min of numpy at (12, 8))")
     b.add_argument("--out", type=Path, required=True, help="output .fmu")
     b.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     b.set_defaults(execute=run_build)
@@ -147,11 +150,13 @@ def run_build(args) -> int:
         if given:
             raise InflowConfigError(f"{' and '.join(given)} cannot be used with --rotor: the rotor file "
                                     f"{str(args.rotor)!r} fixes its blades, elements and radius")  # fmt: skip
-        spec = FmuSpec(odd=args.odd, even=even, step_s=args.step, probes=probes, rotor=read_rotor(args.rotor))
+        spec = FmuSpec(odd=args.odd, even=even, step_s=args.step, probes=probes, rotor=read_rotor(args.rotor),
+                       ground=args.ground)  # fmt: skip
     else:
         spec = FmuSpec(odd=args.odd, even=even, step_s=args.step, probes=probes,
                        radius_m=DEFAULT_RADIUS_M if args.radius is None else args.radius, blades=args.blades,
-                       blade_stations=16 if args.blade_stations is None else args.blade_stations)  # fmt: skip
+                       blade_stations=16 if args.blade_stations is None else args.blade_stations,
+                       ground=args.ground)  # fmt: skip
     path = build_fmu(spec, args.out, fmi=args.fmi, show_progress=False if args.quiet else None)
     print(f"wrote {path} (token {spec.token()})", file=sys.stderr)
     return 0

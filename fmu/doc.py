@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 from .generate import MAX_STEPS_PER_CALL, FmuSpec, _c_literal
-from .variables import MAX_BLADE_STATIONS, MAX_BLADES, TAU_LIMIT, VR_PROBE0, variables
+from .variables import GROUND_HEIGHT_START, MAX_BLADE_STATIONS, MAX_BLADES, TAU_LIMIT, VR_PROBE0, variables
 from .wake_tables import WAKE_SKEW_MAX_DEG
 
 _INTRO = """\
@@ -67,6 +67,23 @@ The rotor's loads drive the inflow (docs/theory.md §2.3).  Use the one you have
   start with no thrust), a wake probe's skew beyond the tables' last node ({skew_max:g}°) and a wake delay beyond the
   history.
 
+## The ground and the vortex-ring state
+
+- **`vrs_model`** (a parameter of every build): the mass-flow law, 0 momentum theory (the default), 1 Johnson's
+  baseline curve, 2 Johnson's empirical curve with the vortex-ring increment (docs/theory.md §7.6; fmu/runtime/vrs.c
+  is inflow_core/vrs.py's operations in C).  In climb, hover and forward flight the three are the same to the bit.
+- **The ground** (`--ground`): the inputs `ground_height` [m], the hub's height above the ground plane, and
+  `ground_normal_x/y/z`, its unit normal from the hub toward the ground in hub axes ((0, 0, 1): level ground under a
+  level rotor; a banked or pitched aircraft sees it tilted).  The ground is the mirror image of the rotor's own field
+  (docs/theory.md §7.5): its mean normal velocity on the disk joins the mass flow, its Galerkin coefficients join
+  `lambda_0`, `lambda_1c`, `lambda_1s`, and its harmonics m ≤ 1 join `disk_inflow` (the probes show the rotor's own
+  field, without the image).  It fades out between hub heights of 6 R and 10 R; beyond, and at the start value
+  ({ground_start:g} m), the FMU is the one without the ground to the bit.  The disk's lowest point is kept 0.25 R
+  above the ground (a lower hub is raised to it and counted in `clamp_count`).  Refused: a NaN, a normal that is not
+  unit length within 10⁻⁶ or is more than 60° from the shaft, a height ≤ 0, a `vrs_model` other than 0, 1, 2.  The
+  image's maps are tabulated at build time over the clearance and the tilt (fmu/ground_tables.py: about 2 min of
+  numpy at (12, 8)), the tilt azimuth a rotation of the harmonic pairs.
+
 ## Frames and units
 
 SI throughout.  Hub frame: x to the nose, y to the right, z down the shaft; `freestream_*` is the air's velocity
@@ -98,13 +115,25 @@ def render_doc(spec: FmuSpec | None = None) -> str:
     text = _INTRO.format(max_steps=MAX_STEPS_PER_CALL, tau_limit=TAU_LIMIT, max_blades=MAX_BLADES,
                          max_stations=MAX_BLADE_STATIONS, probe0=VR_PROBE0, skew_max=WAKE_SKEW_MAX_DEG,
                          odd=spec.odd, even=spec.even, n_grid=spec.grid_radii * spec.grid_azimuths,
-                         blades=spec.blades, stations=spec.blade_stations)  # fmt: skip
-    return text + _variable_rows(spec)
+                         blades=spec.blades, stations=spec.blade_stations,
+                         ground_start=GROUND_HEIGHT_START)  # fmt: skip
+    return text + _variable_rows(spec) + _ground_rows(spec)
 
 
-def _variable_rows(spec: FmuSpec) -> str:
+def _ground_rows(spec: FmuSpec) -> str:
+    """The variables ``--ground`` adds to a build."""
+    import dataclasses
+
+    have = {v.name for v in variables(spec)}
+    extra = [v for v in variables(dataclasses.replace(spec, ground=True)) if v.name not in have]
+    head = ("\nWith `--ground` the build adds:\n\n| name | vr | causality | variability | type | unit | start | range "
+            "| description |\n|---|---|---|---|---|---|---|---|---|\n")
+    return head + _variable_rows(spec, extra)
+
+
+def _variable_rows(spec: FmuSpec, subset=None) -> str:
     rows = []
-    for v in variables(spec):
+    for v in variables(spec) if subset is None else subset:
         name = v.name + (f"[{' × '.join(map(str, v.shape))}]" if v.shape else "")
         lo = "" if v.min is None else _c_literal(v.min)
         hi = "" if v.max is None else _c_literal(v.max)
@@ -173,6 +202,15 @@ NaN or infinite values are refused when set; at initialisation and in every step
 the step leaves the instance as it was.  An airfoil table whose α does not increase strictly is refused when the
 FMU is built.  The FMU reads and writes no file.
 
+## The ground and the vortex-ring state
+
+`vrs_model` and, built with `--ground`, `ground_height` and `ground_normal_x/y/z` are the inflow FMU's
+([fmu.md](fmu.md)): hub axes, the ground's normal from the hub toward the ground.  The inflow's mass flow and its λ's
+carry the ground's image as there; the blades see the image too, at every element, as its harmonics m ≤ 1 (the odd
+shapes P̄_n^m(ν)/ν of its Galerkin coefficients, fmu/ground_tables.py, whose projections are the coefficients
+themselves: the loads' work sees the image exactly).  In hover at a fixed collective the thrust rises in ground
+effect.  The initialisation's march runs with the ground as set.
+
 ## Frames and units
 
 SI, hub axes (x to the nose, y right, z down the shaft; docs/conventions.md §8).  `freestream_*` is the air's
@@ -211,4 +249,4 @@ def render_rotor_doc(spec: FmuSpec | None = None) -> str:
                                trim_revs=TRIM_REVOLUTIONS, pitch=PITCH_LIMIT_RAD, max_revs=MAX_TRIM_REVOLUTIONS,
                                odd=spec.odd, even=spec.even, n_grid=spec.grid_radii * spec.grid_azimuths,
                                blades=spec.rotor.blades)  # fmt: skip
-    return text + _variable_rows(spec)
+    return text + _variable_rows(spec) + _ground_rows(spec)
