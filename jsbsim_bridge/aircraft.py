@@ -241,13 +241,16 @@ def _fin_channel(xml: str) -> str:
     return _in_function(xml, "aero/moment/Nb_vt", "aero/qbar-psf", "bridge/qbar-fin-psf")
 
 
-def derive(root: Path, fixed_rpm: bool = False, rotor: str = "fgrotor", hinge_offset_ft: float | None = None) -> Path:
+def derive(root: Path, fixed_rpm: bool = False, rotor: str = "fgrotor", hinge_offset_ft: float | None = None,
+           ground_effect: bool = True) -> Path:  # fmt: skip
     """Write the derived aircraft under root/aircraft/ah1s_inflow; return root (for FGFDMExec(root)).
 
     ``rotor`` in :data:`BRIDGE_ROTORS` (``"blade-element"``, ``"fmu"``): the main rotor's loads come from the bridge
     (``bridge/rotor-*`` at the hub) and FGRotor's main rotor is shrunk out of the way (FGROTOR_SHRINK); the rotor
     speed is then always dictated.  ``hinge_offset_ft``: FGRotor's ``<hingeoffset>`` replaced (``"fgrotor"`` only;
-    the trim table's FGRotor without hub moments, ``trim_table.py``)."""
+    the trim table's FGRotor without hub moments, ``trim_table.py``).  ``ground_effect`` False: FGRotor's own
+    ground effect off (``<groundeffectexp>`` 0, which FGRotor reads as none: FGRotor::CalcStatePart1), for the
+    ground-effect flights' reference out of ground effect at the same height (``ground_flights.py``)."""
     if rotor not in ROTORS:
         raise AircraftError(f"rotor {rotor!r}: allowed {', '.join(ROTORS)}")
     if hinge_offset_ft is not None and (rotor != "fgrotor" or not (hinge_offset_ft >= 0.0)):
@@ -256,13 +259,14 @@ def derive(root: Path, fixed_rpm: bool = False, rotor: str = "fgrotor", hinge_of
     if not (src / f"{STOCK}.xml").is_file():
         raise AircraftError(f"the installed jsbsim has no {STOCK} at {src}")
     try:
-        return _write_derived(src, root, fixed_rpm, rotor, hinge_offset_ft)
+        return _write_derived(src, root, fixed_rpm, rotor, hinge_offset_ft, ground_effect)
     except OSError as exc:  # the work folder full or gone, or the package's files unreadable
         where = f" ({exc.filename})" if exc.filename else ""
         raise AircraftError(f"cannot write the derived aircraft under {root}{where}: {exc.strerror or exc}") from None
 
 
-def _write_derived(src: Path, root: Path, fixed_rpm: bool, rotor: str, hinge_offset_ft: float | None = None) -> Path:
+def _write_derived(src: Path, root: Path, fixed_rpm: bool, rotor: str, hinge_offset_ft: float | None = None,
+                   ground_effect: bool = True) -> Path:  # fmt: skip
     dst = root / "aircraft" / DERIVED
     if dst.exists():
         shutil.rmtree(dst)
@@ -294,9 +298,12 @@ def _write_derived(src: Path, root: Path, fixed_rpm: bool, rotor: str, hinge_off
                         f'\n  <system name="rotor-inflow bridge">\n{declared}\n  </system>\n' + r"\1<flight_control",
                         "<flight_control> section")  # fmt: skip
     path.write_text(xml)
-    if fixed_rpm or rotor in BRIDGE_ROTORS or hinge_offset_ft is not None:
+    if fixed_rpm or rotor in BRIDGE_ROTORS or hinge_offset_ft is not None or not ground_effect:
         engine = dst / "Engines" / "ah1s_rotor.xml"
         text = engine.read_text()
+        if not ground_effect:
+            text = _replace_once(text, r"(<groundeffectexp[^>]*>)\s*[-+0-9.eE]+\s*(</groundeffectexp>)",
+                                 r"\g<1> 0.0 \g<2>", "the rotor's <groundeffectexp>")  # fmt: skip
         if fixed_rpm or rotor in BRIDGE_ROTORS:
             text = _replace_once(text, r"(</rotor>)", r"  <ExternalRPM> -1 </ExternalRPM>\n\1", "</rotor>")
         if hinge_offset_ft is not None:

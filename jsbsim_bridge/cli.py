@@ -31,6 +31,9 @@ def register(sub) -> None:
     p.add_argument("--rotor-step", type=float, default=None, metavar="S",
                    help=f"the rotor FMU's internal step [s] (default {_rotor_step_default():g}: its accuracy and cost, "
                         "docs/bridge.md)")  # fmt: skip
+    p.add_argument("--no-ground", action="store_true",
+                   help="no ground under the main rotor (FGRotor's ground effect off, the rotor FMU fed no ground): "
+                        "the reference out of ground effect at the same height")  # fmt: skip
     p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s]")
     p.add_argument("--quiet", action="store_true",
                    help="no progress of the trim and the flight on stderr (shown only on a terminal anyway)")
@@ -116,7 +119,7 @@ def run_sim(args) -> int:
     opts = RunOptions(out=out, budget_us=args.budget_us, on_miss=args.on_miss, realtime=args.realtime,
                       flightgear=args.flightgear, pilot_udp_port=args.pilot_udp, odd=args.odd, even=even,
                       mode=args.coupling, rotor=rotor, duration_s=args.duration,
-                      progress=False if quiet else None)  # fmt: skip
+                      progress=False if quiet else None, ground=not getattr(args, "no_ground", False))  # fmt: skip
     if step is not None:
         opts.rotor_step_s = step
     summary = run(scenario, opts)

@@ -110,7 +110,10 @@ class FmuRotor:
             raise BridgeError(f"{name} failed: {exc}") from exc
 
     def enter_initialization(self, rotation_sense: float = 1.0) -> None:
-        self._call("fmi3EnterInitializationMode", lambda: self.fmu.enterInitializationMode(startTime=0.0))
+        """Initialisation mode with this rotation sense (already in it: the parameter set again; a trim repeated
+        at another altitude, ``sim.trim_initial``)."""
+        if not self.initializing:
+            self._call("fmi3EnterInitializationMode", lambda: self.fmu.enterInitializationMode(startTime=0.0))
         self._call("fmi3SetFloat64", self.fmu.setFloat64, [self.vr["rotation_sense"]], [rotation_sense])
         self.initializing = True
         self.rotation_sense = rotation_sense

@@ -13,7 +13,7 @@ import math
 
 from .coupling import PROBES
 from .pilot import wrap_deg
-from .units import FT_M
+from .units import FT_M, LBFFT_NM
 
 CSV_FLUSH_S = 1.0
 
@@ -29,13 +29,18 @@ STATE_COLUMNS = {
 }  # fmt: skip
 #: the FMU's scalar outputs in the CSV (NaN without an FMU); ``wake_skew`` is written as ``wake_skew_rad``
 FMU_COLUMNS = ("lambda_0", "lambda_1c", "lambda_1s", "mean_inflow", "wake_skew")
+#: the hub's height above the terrain (``ground.GroundFeed``: the rotor FMU's ``ground_height`` input) and the main
+#: rotor's shaft power Q Ω (``MainRotor.main_rotor_power_ftlbf_s``); NaN where the recorder is given neither
+GROUND_COLUMNS = ("ground_height_m", "main_power_kw")
+#: [kW per ft·lbf/s]
+FTLBF_S_KW = LBFFT_NM / 1000.0
 
 
 def csv_header(commands) -> list[str]:
     """The columns of frames.csv, given the pilot's command names (``controls.PILOT_COMMANDS``)."""
     return ["t_s", *STATE_COLUMNS, *(f"cmd_{c}" for c in commands), "lambda_0", "lambda_1c", "lambda_1s",
-            "mean_inflow", "wake_skew_rad", *(f"{p}_{c}_ms" for p in PROBES for c in "uvw"), "inflow_step_us",
-            "frame_us"]  # fmt: skip
+            "mean_inflow", "wake_skew_rad", *(f"{p}_{c}_ms" for p in PROBES for c in "uvw"), *GROUND_COLUMNS,
+            "inflow_step_us", "frame_us"]  # fmt: skip
 
 
 class Excursions:
@@ -64,11 +69,14 @@ class Excursions:
 
 
 class FrameRecorder:
-    """frames.csv of one run, streamed: :meth:`row` writes a frame, flushing once a simulated second."""
+    """frames.csv of one run, streamed: :meth:`row` writes a frame, flushing once a simulated second.  ``ground``:
+    a ``ground.GroundFeed`` for ``ground_height_m``; ``power``: the main rotor's power [ft·lbf/s] for
+    ``main_power_kw`` (each None: NaN)."""
 
-    def __init__(self, fh, fdm, commands: dict[str, str]) -> None:
+    def __init__(self, fh, fdm, commands: dict[str, str], ground=None, power=None) -> None:
         pm = fdm.get_property_manager()
         self.fh = fh
+        self.ground, self.power = ground, power
         self.writer = csv.writer(fh)
         self.writer.writerow(csv_header(commands))
         self.nodes = [pm.get_node(p, False) for p in STATE_COLUMNS.values()]
@@ -84,7 +92,8 @@ class FrameRecorder:
         row = [t + dt, *(n.get_double_value() for n in self.nodes), *(n.get_double_value() for n in self.cmd_nodes)]
         row += [out.get(x, math.nan) for x in FMU_COLUMNS]
         row += [float(v) for p in PROBES for v in (out[p] if p in out else (math.nan,) * 3)]
-        row += [inflow_us, frame_us]
+        row += [self.ground.hub_height_m() if self.ground is not None else math.nan,
+                self.power() * FTLBF_S_KW if self.power is not None else math.nan, inflow_us, frame_us]  # fmt: skip
         self.writer.writerow(row)
         i = self._ix
         self.excursions.add(row[i[0]], row[i[1]], row[i[2]], row[i[3]], row[i[4]])

@@ -3,11 +3,13 @@ sees it: its specification from the AH-1S's rotor file, and its FMI 3 calls with
 
 :func:`rotor_fmu_spec` builds the FMU of ``scenarios/rotors/ah1s.toml`` (what it lacks filled from the installed
 JSBSim at run time, ``inflow_core.rotor.load``) with the inflow FMU's three wake probes (wing, horizontal tail, fin:
-``coupling.fmu_spec``), so that the downwash coupling reads this FMU's probes and no second inflow FMU runs.
+``coupling.fmu_spec``), so that the downwash coupling reads this FMU's probes and no second inflow FMU runs, and with
+the ground plane on (``FmuSpec.ground``: the inputs ``ground_height`` and ``ground_normal_x/y/z``, docs/rotor_fmu.md),
+which the bridge feeds from JSBSim's height above the terrain each frame (``ground.GroundFeed``).
 
 :class:`RotorFmu` steps it through fmpy's FMI 3 functions with the value references, the input and output arrays
-made once (fmpy's ``setFloat64``/``getFloat64`` build them per call): a frame is one set of the 18 inputs, one
-``doStep``, one get of the 29 outputs.
+made once (fmpy's ``setFloat64``/``getFloat64`` build them per call): a frame is one set of the 18 inputs (22 with
+the ground), one ``doStep``, one get of the 29 outputs.
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ from .coupling import PROBES, BridgeError, close_slave, fmu_spec
 ROTOR_FILE = "ah1s"
 #: the FMU's scalar inputs in the order :meth:`RotorFmu.step` takes them
 FMU_INPUTS = ("rotor_speed", "air_density", "freestream_x", "freestream_y", "freestream_z", *ROTOR_INPUTS)
+#: the ground plane's inputs, after :data:`FMU_INPUTS` when the FMU has them (``FmuSpec.ground``)
+GROUND_INPUTS = ("ground_height", "ground_normal_x", "ground_normal_y", "ground_normal_z")
 #: its scalar outputs read each frame (the inflow FMU's and the rotor's), then each probe's u, v, w
 FMU_OUTPUTS = (*OUTPUTS, *ROTOR_OUTPUTS)
 #: the disk grid of the rotor FMU: nothing reads it each frame (the blades take the inflow from the states)
@@ -42,17 +46,20 @@ def rotor_description(name: str = ROTOR_FILE) -> RotorDescription:
     return load_rotor(find_rotor(name))
 
 
-def rotor_fmu_spec(geom: RotorGeometry, rotor: RotorDescription, odd: int, even: int | None,
-                   step_s: float) -> FmuSpec:  # fmt: skip
-    """The rotor FMU of this rotor with the inflow FMU's three probes (hub frame [m]) and truncation."""
+def rotor_fmu_spec(geom: RotorGeometry, rotor: RotorDescription, odd: int, even: int | None, step_s: float,
+                   ground: bool = True) -> FmuSpec:  # fmt: skip
+    """The rotor FMU of this rotor with the inflow FMU's three probes (hub frame [m]) and truncation; ``ground``: with
+    the ground plane's inputs (the bridge's default: far from the ground the FMU's outputs are those of the
+    ground-less FMU to the bit, tests/test_fmu_ground.py)."""
     probes = fmu_spec(geom, odd=odd, even=even, step_s=step_s).probes
     return FmuSpec(odd=odd, even=even, step_s=step_s, probes=probes, grid_radii=ROTOR_GRID[0],
-                   grid_azimuths=ROTOR_GRID[1], rotor=rotor)  # fmt: skip
+                   grid_azimuths=ROTOR_GRID[1], rotor=rotor, ground=ground)  # fmt: skip
 
 
 class RotorFmu:
-    """The rotor FMU through fmpy's FMI 3 functions (module docstring); inputs as a sequence in
-    :data:`FMU_INPUTS` order, outputs as a dict by name with each probe's (u, v, w) [m/s, hub axes] under its name."""
+    """The rotor FMU through fmpy's FMI 3 functions (module docstring); inputs as a sequence in :attr:`input_names`
+    order (:data:`FMU_INPUTS`, then :data:`GROUND_INPUTS` if the FMU has the ground), outputs as a dict by name with
+    each probe's (u, v, w) [m/s, hub axes] under its name."""
 
     def __init__(self, path, instance_name: str = "rotor") -> None:
         self.path = str(path)
@@ -64,11 +71,15 @@ class RotorFmu:
         if missing:
             raise BridgeError(f"the FMU {path} is not a rotor FMU with the probes {PROBES}: it lacks {missing}")
         self.vr = vr
+        #: whether the FMU has the ground plane's inputs (built with ``FmuSpec.ground``)
+        self.ground = all(n in vr for n in GROUND_INPUTS)
+        self.input_names = (*FMU_INPUTS, *GROUND_INPUTS) if self.ground else FMU_INPUTS
         self.step_s = float(md.coSimulation.fixedInternalStepSize)
         self.initializing = False
         self.last: dict = {}
-        n_in, out = len(FMU_INPUTS), [vr[n] for n in FMU_OUTPUTS] + [vr[f"{p}_{c}"] for p in PROBES for c in "uvw"]
-        self._in_vr = (fmi3ValueReference * n_in)(*(vr[n] for n in FMU_INPUTS))
+        n_in = len(self.input_names)
+        out = [vr[n] for n in FMU_OUTPUTS] + [vr[f"{p}_{c}"] for p in PROBES for c in "uvw"]
+        self._in_vr = (fmi3ValueReference * n_in)(*(vr[n] for n in self.input_names))
         self._in = (fmi3Float64 * n_in)()
         self._out_vr = (fmi3ValueReference * len(out))(*out)
         self._out = (fmi3Float64 * len(out))()
@@ -103,8 +114,10 @@ class RotorFmu:
 
     def enter_initialization(self, revolutions: float | None = None, tolerance: float | None = None) -> None:
         """Initialisation mode; ``revolutions``, ``tolerance``: the periodic trim's march (None: the FMU's
-        defaults, docs/rotor_fmu.md)."""
-        self._call("fmi3EnterInitializationMode", lambda: self.fmu.enterInitializationMode(startTime=0.0))
+        defaults, docs/rotor_fmu.md); already in it, the parameters are set again (a trim repeated at another
+        altitude, ``sim.trim_initial``)."""
+        if not self.initializing:
+            self._call("fmi3EnterInitializationMode", lambda: self.fmu.enterInitializationMode(startTime=0.0))
         for name, v in (("trim_revolutions", revolutions), ("trim_tolerance", tolerance)):
             if v is not None:
                 self._call("fmi3SetFloat64", self.fmu.setFloat64, [self.vr[name]], [float(v)])

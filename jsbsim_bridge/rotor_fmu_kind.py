@@ -25,6 +25,9 @@ The inputs (``units.py`` for the frames):
   (the undersling's definition, ah1s.toml), so −N_b m A has no moment about the hub centre, and a teetering rotor
   passes no rigid moment of its blades' inertia in pitch or roll (measured: 9 N·m per rad/s² of roll acceleration
   against I_β = 1874 kg m²).
+* **The ground** (an FMU built with ``FmuSpec.ground``, the bridge's default): the hub's height above the terrain and
+  the level ground's normal in hub axes (``ground.GroundFeed``: JSBSim's ``position/h-agl-ft`` at the CG plus the
+  hub's offset turned into the local frame), in the trim too.
 
 In the trim (:meth:`RotorFmuCoupling.trim_frame`) the FMU stays in initialisation mode, and each evaluation's loads
 are its periodic steady state (``RotorFmu.preview``) of the trim point: the FCS's settled controls, the body frozen
@@ -38,7 +41,8 @@ import math
 
 from .aircraft import ROTOR_FORCE_PROPERTIES, ROTOR_MOMENT_PROPERTIES, RotorGeometry
 from .coupling import BridgeError, Coupling
-from .rotor_fmu import FMU_INPUTS, RotorFmu
+from .ground import GroundFeed
+from .rotor_fmu import RotorFmu
 from .units import FT_M, LBF_N, LBFFT_NM, RPM_RAD_S, SLUG_FT3_KG_M3, body_to_hub_vector, freestream_hub, hub_to_body
 
 #: FCS outputs (the lags' outputs, flown) and the lags' inputs (their settled values, trimmed): rotor_control.xml
@@ -57,7 +61,8 @@ def _cross(a, b) -> tuple[float, float, float]:
 class RotorFmuCoupling(Coupling):
     """``Coupling`` with the main rotor's loads from the rotor FMU (module docstring)."""
 
-    def __init__(self, fdm, fmu: RotorFmu, geom: RotorGeometry, rotor, trim_tolerance: float | None = None) -> None:
+    def __init__(self, fdm, fmu: RotorFmu, geom: RotorGeometry, rotor, trim_tolerance: float | None = None,
+                 ground: bool = True) -> None:  # fmt: skip
         super().__init__(fdm, fmu, geom, mode="fmu")
         self.rotor = rotor
         self.sense = float(rotor.rotation_sense)
@@ -88,7 +93,9 @@ class RotorFmuCoupling(Coupling):
         #: J [kg m²]: the blades' moment of inertia about the shaft, whose rigid reaction −J ω̇_z JSBSim's inertia
         #: already holds (module docstring); measured at the trim point (trim_derivatives)
         self.shaft_inertia_kgm2 = 0.0
-        self.inputs: list[float] = []  # the last inputs, in FMU_INPUTS order
+        self.inputs: list[float] = []  # the last inputs, in the FMU's input_names order
+        #: the ground plane's inputs (None: the FMU has none; ``ground`` False: fed no ground, GroundFeed.present)
+        self.ground = GroundFeed(fdm, self.frame_hub, present=ground) if getattr(fmu, "ground", False) else None
 
     # ---- the inputs ----
     def blade_pitch(self, settled: bool = False) -> tuple[float, float, float]:
@@ -111,8 +118,9 @@ class RotorFmuCoupling(Coupling):
         return col, -self.sense * lat, -lon
 
     def fmu_inputs(self, trimming: bool = False) -> list[float]:
-        """The FMU's inputs (:data:`rotor_fmu.FMU_INPUTS` order) from the aircraft's state now; ``trimming``: at
-        the trim point (settled controls, no angular acceleration, A = −g)."""
+        """The FMU's inputs (``RotorFmu.input_names`` order: :data:`rotor_fmu.FMU_INPUTS`, then the ground's) from
+        the aircraft's state now; ``trimming``: at the trim point (settled controls, no angular acceleration,
+        A = −g)."""
         n = self.nodes
         uvw = [x.get_double_value() for x in n.uvw]
         pqr_aero = [x.get_double_value() for x in n.pqr]
@@ -141,12 +149,14 @@ class RotorFmuCoupling(Coupling):
         values = [n.rpm.get_double_value() * RPM_RAD_S, n.rho.get_double_value() * SLUG_FT3_KG_M3, v[0], v[1], v[2],
                   th0, th1c, th1s, self.sound.get_double_value() * FT_M, rates[0], rates[1], rates[2],
                   rates_dot[0], rates_dot[1], rates_dot[2], *self._a_hub]  # fmt: skip
+        if self.ground is not None:
+            values.extend(self.ground.inputs())
         self.inputs = values
         return values
 
     def input_dict(self) -> dict[str, float]:
         """The last inputs by name (for reports and tests)."""
-        return dict(zip(FMU_INPUTS, self.inputs, strict=True))
+        return dict(zip(self.fmu.input_names, self.inputs, strict=True))
 
     # ---- the loads ----
     def _write_loads(self) -> None:
@@ -198,7 +208,7 @@ class RotorFmuCoupling(Coupling):
 def _derivative(coupling, name: str, outputs: tuple[str, ...], delta: float) -> list[float]:
     """Central differences of the FMU's periodic steady states at the last inputs: d(outputs)/d(input ``name``)."""
     base = list(coupling.inputs)
-    i = FMU_INPUTS.index(name)
+    i = coupling.fmu.input_names.index(name)
     ys = []
     for sign in (1.0, -1.0):
         x = list(base)

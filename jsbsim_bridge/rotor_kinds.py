@@ -91,8 +91,9 @@ class MainRotor(ABC):
         return self.coupling.fmu.path if self.coupling.fmu is not None else None
 
     @abstractmethod
-    def trim(self, initial: Initial) -> TrimResult:
-        """Trim the aircraft at ``initial`` with this rotor; the aircraft is left settled at the trim point."""
+    def trim(self, initial: Initial, x0=None) -> TrimResult:
+        """Trim the aircraft at ``initial`` with this rotor from ``x0`` (the trim's six unknowns; None: its
+        default start); the aircraft is left settled at the trim point."""
 
     def configure_afcs(self, checked_set: Callable[[str, float], None]) -> None:  # noqa: B027 - a hook
         """After the common AFCS set-up (``sim.prepare``): the gain changes this rotor needs (none by default)."""
@@ -158,9 +159,9 @@ class FGRotorMain(MainRotor):
         fmu = inflow_fmu(geom, opts, rate_hz, FGROTOR_GRID) if opts.mode == "fmu" else None
         self.coupling = Coupling(fdm, fmu, geom, mode=opts.mode)
 
-    def trim(self, initial: Initial) -> TrimResult:
+    def trim(self, initial: Initial, x0=None) -> TrimResult:
         self.coupling.begin_trim()
-        return _trim(self.fdm, self.coupling, initial, self.opts.progress)
+        return _trim(self.fdm, self.coupling, initial, self.opts.progress, x0=x0)
 
     def before_run(self, t: float, dt: float) -> None:
         self.coupling.frame(t, dt)
@@ -183,11 +184,11 @@ class BladeElementMain(MainRotor):
         fmu = inflow_fmu(geom, opts, rate_hz, BE_GRID)
         self.coupling = BladeElementCoupling(fdm, fmu, geom, opts.odd, opts.even, BE_GRID, 1.0 / rate_hz)
 
-    def trim(self, initial: Initial) -> TrimResult:
+    def trim(self, initial: Initial, x0=None) -> TrimResult:
         """Trim, decouple the cyclic at the trim point (``BladeElementCoupling.refine_mixing``), trim again."""
         c = self.coupling
         c.begin_trim()
-        result = _trim(self.fdm, c, initial, self.opts.progress)
+        result = _trim(self.fdm, c, initial, self.opts.progress, x0=x0)
         x = np.array([*result.controls, result.theta_rad, result.phi_rad])
         ic = {"altitude_ft": initial.altitude_ft, "speed_kt": initial.speed_kt, "heading_deg": initial.heading_deg,
               "climb_fpm": initial.climb_fpm}  # fmt: skip
@@ -217,14 +218,15 @@ class RotorFmuMain(MainRotor):
             raise BridgeError("the rotor FMU gives the downwash itself: it needs --coupling fmu")
         rotor = rotor_description()
         spec = rotor_fmu_spec(geom, rotor, opts.odd, opts.even, getattr(opts, "rotor_step_s", ROTOR_STEP_S))
-        self.coupling = RotorFmuCoupling(fdm, RotorFmu(cached_fmu(spec, opts.fmu_cache, opts.progress)), geom, rotor)
+        self.coupling = RotorFmuCoupling(fdm, RotorFmu(cached_fmu(spec, opts.fmu_cache, opts.progress)), geom, rotor,
+                                         ground=getattr(opts, "ground", True))  # fmt: skip
         #: ``rotor_fmu_kind.trim_derivatives`` at the trim point: the flapping's phase behind the cyclic, J
         self.cyclic: dict | None = None
 
-    def trim(self, initial: Initial) -> TrimResult:
+    def trim(self, initial: Initial, x0=None) -> TrimResult:
         """Trim on the FMU's periodic steady states, then measure its cyclic response and J there."""
         self.coupling.begin_trim()
-        result = _trim(self.fdm, self.coupling, initial, self.opts.progress)
+        result = _trim(self.fdm, self.coupling, initial, self.opts.progress, x0=x0)
         self.cyclic = trim_derivatives(self.coupling)
         return result
 

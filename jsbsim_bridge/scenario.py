@@ -20,7 +20,9 @@ File layout (``scenarios/*.toml``)::
     power_off_at_s = 5.0           # optional, in [0, duration_s]: engine power cut (autorotation entry);
                                    #   needs fixed_rpm = false, since a held rotor speed cannot decay
     [initial]                      # required table
-    altitude_ft = 500.0            # required, in [0, 20000]
+    altitude_ft = 500.0            # the CG's altitude above sea level, in [0, 20000]; or, in its place,
+    wheel_height_ft = 5.0          #   the lowest gear contact's height above the terrain at the trimmed
+                                   #   attitude, in (0, 20000] (the bridge finds the CG's altitude: sim.py)
     speed_kt = 0.0                 # required, true airspeed in [0, 140]
     heading_deg = 0.0              # optional, in [0, 360), default 0
     climb_fpm = 0.0                # optional, any finite number, default 0 (e.g. -300 for a slow vertical descent)
@@ -97,7 +99,7 @@ SCENARIO_PACKAGE = "rotor_inflow_scenarios"
 
 _TOP_KEYS = ("name", "description", "duration_s", "rate_hz", "budget_us", "on_miss", "afcs", "fixed_rpm",
              "power_off_at_s", "initial", "input", "pilot")  # fmt: skip
-_INITIAL_KEYS = ("altitude_ft", "speed_kt", "heading_deg", "climb_fpm")
+_INITIAL_KEYS = ("altitude_ft", "speed_kt", "heading_deg", "climb_fpm", "wheel_height_ft")
 _INPUT_KEYS = ("control", "t_s", "value")
 _MISSING: Any = object()
 
@@ -109,12 +111,15 @@ class ScenarioError(InflowConfigError):
 
 @dataclass(frozen=True)
 class Initial:
-    """The flight state the bridge trims the aircraft to at t = 0."""
+    """The flight state the bridge trims the aircraft to at t = 0.  With ``wheel_height_ft`` (the skids' height
+    above the terrain) ``altitude_ft`` is 0 in the file's Initial and the bridge sets it from the gear's contact
+    points at the trimmed attitude (``sim.trim_at_wheel_height``)."""
 
     altitude_ft: float
     speed_kt: float
     heading_deg: float = 0.0
     climb_fpm: float = 0.0
+    wheel_height_ft: float | None = None
 
 
 @dataclass(frozen=True)
@@ -364,6 +369,7 @@ def _kind(value: Any) -> str:
 
 
 _ALTITUDE_FT = _Interval(0.0, 20000.0)
+_WHEEL_HEIGHT_FT = _Interval(0.0, 20000.0, lo_closed=False)
 _SPEED_KT = _Interval(0.0, 140.0)
 _HEADING_DEG = _Interval(0.0, 360.0, hi_closed=False)
 _DURATION_S = _Interval(0.0, 3600.0, lo_closed=False)
@@ -413,8 +419,19 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
 
     init = c.table(doc, "initial")  # absent: {}, so the first required key below is reported missing
     c.keys(init, _INITIAL_KEYS, "initial.")
+    wheel_height_ft = None
+    if "wheel_height_ft" in init:
+        if "altitude_ft" in init:
+            raise c.fail("initial.wheel_height_ft", init["wheel_height_ft"], "given with initial.altitude_ft",
+                         "one of initial.altitude_ft (the CG's altitude) and initial.wheel_height_ft")  # fmt: skip
+        wheel_height_ft = c.number(init, "wheel_height_ft", _WHEEL_HEIGHT_FT, "initial.")
+    altitude_ft = 0.0
+    if wheel_height_ft is None:
+        allowed = f"a number in {_ALTITUDE_FT} (or initial.wheel_height_ft in its place)"
+        altitude_ft = c.number(init, "altitude_ft", _ALTITUDE_FT, "initial.", what=allowed)
     initial = Initial(
-        altitude_ft=c.number(init, "altitude_ft", _ALTITUDE_FT, "initial."),
+        altitude_ft=altitude_ft,
+        wheel_height_ft=wheel_height_ft,
         speed_kt=c.number(init, "speed_kt", _SPEED_KT, "initial."),
         heading_deg=c.number(init, "heading_deg", _HEADING_DEG, "initial.", default=0.0),
         climb_fpm=c.number(init, "climb_fpm", None, "initial.", default=0.0),

@@ -21,7 +21,7 @@ import math
 import tempfile
 import time
 from contextlib import ExitStack
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import jsbsim
@@ -34,6 +34,7 @@ from .budget import BudgetMiss, BudgetMonitor
 from .controls import PILOT_COMMANDS, ControlInputs
 from .coupling import BridgeError
 from .frame_outputs import CSV_FLUSH_S, STATE_COLUMNS, FrameRecorder, fdm_packet
+from .ground import GroundFeed, cg_altitude_for_wheel_height, wheel_height_ft
 from .loop import FrameLoop, PowerCut, RotorSpeedStep, required_power_ftlbf_s
 from .pacing import Pacer, realtime_scheduling
 from .pilot import Pilot
@@ -61,6 +62,9 @@ class RunOptions:
     rotor: str = "fgrotor"  # "blade-element", "fmu": the main rotor (rotor_kinds.ROTOR_KINDS; the CLI defaults to fmu)
     rotor_step_s: float = ROTOR_STEP_S  # the rotor FMU's internal step [s] (rotor_fmu_kind)
     fgrotor_hinge_offset_ft: float | None = None  # FGRotor's hinge offset replaced (aircraft.derive; trim_table)
+    #: False: no ground under the main rotor (FGRotor's ground effect off, the rotor FMU fed no ground plane): the
+    #: ground-effect flights' reference out of ground effect at the same height (ground_flights.py)
+    ground: bool = True
     duration_s: float | None = None
     progress: bool | None = None  # the trim's and the flight's progress on stderr; None: when it is a terminal
     fmu_cache: Path = field(default_factory=lambda: Path("build") / "fmu")
@@ -110,6 +114,34 @@ def _afcs_on(fdm, result, heading_deg: float) -> None:
         _checked_set(fdm, f"ap/afcs/{ch}-channel-active-norm", 1.0)
 
 
+#: a trim at a scenario's wheel height is repeated at the CG's altitude of its attitude until that altitude moves by
+#: at most this [ft] (3 mm: the hover's power changes by about 1e-4 of itself over it in ground effect)
+WHEEL_HEIGHT_TOLERANCE_FT = 0.01
+#: the trims at most: the altitude's dependence on the attitude is weak (the skids' ±5 ft arm about the CG), so each
+#: repetition shrinks the change by the attitude's change with height, and two have sufficed
+WHEEL_HEIGHT_TRIMS = 4
+
+
+def trim_initial(fdm, main: MainRotor, ic):
+    """The rotor's trim at the scenario's initial state.  With ``wheel_height_ft`` the CG's altitude is that which
+    puts the lowest gear contact that high above the terrain at the trimmed attitude (``ground.py``): trimmed at the
+    altitude of the last attitude (level first) until it moves by at most :data:`WHEEL_HEIGHT_TOLERANCE_FT`."""
+    if ic.wheel_height_ft is None:
+        return main.trim(ic)
+    theta = phi = 0.0
+    x0 = None
+    for _ in range(WHEEL_HEIGHT_TRIMS):
+        altitude = cg_altitude_for_wheel_height(fdm, ic.wheel_height_ft, theta, phi)
+        result = main.trim(replace(ic, altitude_ft=altitude), x0=x0)
+        theta, phi = result.theta_rad, result.phi_rad
+        x0 = [*result.controls, theta, phi]
+        if abs(cg_altitude_for_wheel_height(fdm, ic.wheel_height_ft, theta, phi) - altitude) <= \
+                WHEEL_HEIGHT_TOLERANCE_FT:  # fmt: skip
+            return replace(result, altitude_ft=altitude, wheel_height_ft=wheel_height_ft(fdm))
+    raise BridgeError(f"no trim with the wheels {ic.wheel_height_ft:g} ft above the terrain: the CG's altitude "
+                      f"still moved by over {WHEEL_HEIGHT_TOLERANCE_FT} ft after {WHEEL_HEIGHT_TRIMS} trims")
+
+
 def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
     """Aircraft, main rotor, trim: the aircraft trimmed at the scenario's initial condition, the rotor (and its FMU)
     at its steady state; returns (fdm, the main rotor, the trim result, the rotor-speed model or None).
@@ -122,14 +154,14 @@ def prepare(scenario: Scenario, opts: RunOptions, workdir: Path):
     ic = scenario.initial
     if opts.rotor in BRIDGE_ROTORS and opts.mode != "fmu":  # before the aircraft is derived: a usage error
         raise BridgeError(f"the {opts.rotor} rotor needs the FMU's inflow (--coupling fmu)")
-    fdm = make_fdm(derive(workdir, fixed_rpm=True, rotor=opts.rotor, hinge_offset_ft=opts.fgrotor_hinge_offset_ft),
-                   scenario.rate_hz)  # fmt: skip
+    fdm = make_fdm(derive(workdir, fixed_rpm=True, rotor=opts.rotor, hinge_offset_ft=opts.fgrotor_hinge_offset_ft,
+                          ground_effect=opts.ground), scenario.rate_hz)  # fmt: skip
     _checked_set(fdm, "ic/h-sl-ft", ic.altitude_ft)
     fdm.run_ic()
     _checked_set(fdm, "propulsion/engine/x-rpm-dict", geom.nominal_rpm * geom.gear_ratio)
     _engine_on(fdm)
     main: MainRotor = make_rotor(opts.rotor, fdm, geom, opts, scenario.rate_hz)
-    result = main.trim(ic)
+    result = trim_initial(fdm, main, ic)
     speed = None
     if not scenario.fixed_rpm:
         speed = RotorSpeed(geom.polar_moment_slugft2, geom.nominal_rpm * RPM_RAD_S, geom.engine_power_hp)
@@ -198,7 +230,8 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
                 pilot = Pilot.on_aircraft(scenario.pilot.for_rotor(opts.rotor), fdm, trim_result)
             inputs = ControlInputs(fdm, scenario, udp=receiver, pilot=pilot)
             fh = stack.enter_context(frames_path.open("w", newline=""))
-            recorder = FrameRecorder(fh, fdm, PILOT_COMMANDS)
+            recorder = FrameRecorder(fh, fdm, PILOT_COMMANDS, ground=GroundFeed(fdm, main.coupling.frame_hub),
+                                     power=main.main_rotor_power_ftlbf_s)  # fmt: skip
             n_frames = int(round(duration / dt))
             bar = stack.enter_context(progress(n_frames, f"flight {scenario.name}", opts.progress, unit="frame"))
             if opts.realtime:

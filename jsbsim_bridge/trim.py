@@ -52,11 +52,18 @@ class TrimResult:
     phi_rad: float
     residual: tuple[float, ...]
     iterations: int
+    #: with a scenario's ``wheel_height_ft``: the CG's altitude [ft] the trim found for it and the lowest gear
+    #: contact's height there (JSBSim's own ``gear/unit[i]/AGL-ft``) [ft] (``sim.trim_initial``)
+    altitude_ft: float | None = None
+    wheel_height_ft: float | None = None
 
     def as_dict(self) -> dict:
-        return {"controls": dict(zip(("collective", "pitch", "roll", "yaw"), self.controls, strict=True)),
-                "theta_rad": self.theta_rad, "phi_rad": self.phi_rad, "residual": list(self.residual),
-                "iterations": self.iterations}  # fmt: skip
+        d = {"controls": dict(zip(("collective", "pitch", "roll", "yaw"), self.controls, strict=True)),
+             "theta_rad": self.theta_rad, "phi_rad": self.phi_rad, "residual": list(self.residual),
+             "iterations": self.iterations}  # fmt: skip
+        if self.altitude_ft is not None:
+            d.update(altitude_ft=self.altitude_ft, wheel_height_ft=self.wheel_height_ft)
+        return d
 
 
 def hann_weights(n: int) -> np.ndarray:
