@@ -45,11 +45,16 @@ def register(sub) -> None:
     from .trim_table import register as register_trim_table
 
     register_trim_table(sub)
+    from .ground_flights import register as register_ground_effect
+
+    register_ground_effect(sub)
     r = sub.add_parser("rotors", help="fly scenarios with FGRotor and with the blade-element rotor, compared")
     r.add_argument("scenarios", nargs="*", help="scenario names (default: all the shipped ones)")
     r.add_argument("--odd", type=int, default=4, help="highest odd harmonic M_o (default 4)")
     r.add_argument("--even", default="2", help="highest even harmonic M_e or 'none' (default 2)")
     r.add_argument("--out", type=Path, default=Path("results") / "rotors", help="output folder")
+    r.add_argument("--rotors", default="fgrotor,blade-element",
+                   help="the main rotors flown, comma-separated (default fgrotor,blade-element; also fmu)")  # fmt: skip
     r.set_defaults(execute=run_rotors)
 
 
@@ -86,13 +91,19 @@ def _even(value):
 
 
 def run_rotors(args) -> int:
+    from inflow_core.errors import InflowConfigError
+
+    from .rotor_kinds import ROTOR_KINDS
     from .rotors import compare_rotors, markdown
     from .scenario import available_scenarios, find_scenario
 
     names = args.scenarios or available_scenarios()
     for name in names:
         find_scenario(name)  # an unknown name fails before any flight
-    rows = compare_rotors(names, args.out, odd=args.odd, even=_even(args.even))
+    rotors = tuple(r.strip() for r in getattr(args, "rotors", "fgrotor,blade-element").split(","))
+    if not rotors or any(r not in ROTOR_KINDS for r in rotors):
+        raise InflowConfigError(f"--rotors {args.rotors!r}: allowed a comma-separated list of {', '.join(ROTOR_KINDS)}")
+    rows = compare_rotors(names, args.out, odd=args.odd, even=_even(args.even), rotors=rotors)
     print(markdown(rows))
     print(f"figures and rotors.md in {args.out}/", file=sys.stderr)
     return 0 if all(r["exit"] == "completed" for r in rows) else 1

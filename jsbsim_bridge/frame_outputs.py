@@ -29,9 +29,10 @@ STATE_COLUMNS = {
 }  # fmt: skip
 #: the FMU's scalar outputs in the CSV (NaN without an FMU); ``wake_skew`` is written as ``wake_skew_rad``
 FMU_COLUMNS = ("lambda_0", "lambda_1c", "lambda_1s", "mean_inflow", "wake_skew")
-#: the hub's height above the terrain (``ground.GroundFeed``: the rotor FMU's ``ground_height`` input) and the main
-#: rotor's shaft power Q Ω (``MainRotor.main_rotor_power_ftlbf_s``); NaN where the recorder is given neither
-GROUND_COLUMNS = ("ground_height_m", "main_power_kw")
+#: the hub's height above the terrain (``ground.GroundFeed``: the rotor FMU's ``ground_height`` input), the main
+#: rotor's shaft power Q Ω (``MainRotor.main_rotor_power_ftlbf_s``) and thrust (``MainRotor.main_rotor_thrust_lbf``);
+#: NaN where the recorder is not given them
+GROUND_COLUMNS = ("ground_height_m", "main_power_kw", "main_thrust_lbf")
 #: [kW per ft·lbf/s]
 FTLBF_S_KW = LBFFT_NM / 1000.0
 
@@ -70,13 +71,13 @@ class Excursions:
 
 class FrameRecorder:
     """frames.csv of one run, streamed: :meth:`row` writes a frame, flushing once a simulated second.  ``ground``:
-    a ``ground.GroundFeed`` for ``ground_height_m``; ``power``: the main rotor's power [ft·lbf/s] for
-    ``main_power_kw`` (each None: NaN)."""
+    a ``ground.GroundFeed`` for ``ground_height_m``; ``power``, ``thrust``: callables of the main rotor's power
+    [ft·lbf/s] and thrust [lbf] for ``main_power_kw``, ``main_thrust_lbf`` (each None: NaN)."""
 
-    def __init__(self, fh, fdm, commands: dict[str, str], ground=None, power=None) -> None:
+    def __init__(self, fh, fdm, commands: dict[str, str], ground=None, power=None, thrust=None) -> None:
         pm = fdm.get_property_manager()
         self.fh = fh
-        self.ground, self.power = ground, power
+        self.ground, self.power, self.thrust = ground, power, thrust
         self.writer = csv.writer(fh)
         self.writer.writerow(csv_header(commands))
         self.nodes = [pm.get_node(p, False) for p in STATE_COLUMNS.values()]
@@ -93,7 +94,8 @@ class FrameRecorder:
         row += [out.get(x, math.nan) for x in FMU_COLUMNS]
         row += [float(v) for p in PROBES for v in (out[p] if p in out else (math.nan,) * 3)]
         row += [self.ground.hub_height_m() if self.ground is not None else math.nan,
-                self.power() * FTLBF_S_KW if self.power is not None else math.nan, inflow_us, frame_us]  # fmt: skip
+                self.power() * FTLBF_S_KW if self.power is not None else math.nan,
+                self.thrust() if self.thrust is not None else math.nan, inflow_us, frame_us]  # fmt: skip
         self.writer.writerow(row)
         i = self._ix
         self.excursions.add(row[i[0]], row[i[1]], row[i[2]], row[i[3]], row[i[4]])

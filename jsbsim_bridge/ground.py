@@ -23,6 +23,8 @@ import math
 
 from rotor_inflow_fmu.variables import GROUND_HEIGHT_START
 
+from inflow_core.ground import GROUND_MAX_TILT_DEG
+
 from .coupling import BridgeError
 from .units import FT_M, IN_M, HubFrame, body_to_hub_vector
 
@@ -58,6 +60,17 @@ def ground_normal_hub(theta_rad: float, phi_rad: float, frame: HubFrame) -> tupl
     return body_to_hub_vector(frame, local_down_body(theta_rad, phi_rad))
 
 
+def clamp_tilt(n, max_tilt_deg: float | None = None) -> tuple[tuple[float, float, float], bool]:
+    """The unit normal n (hub axes) turned toward the shaft (hub +z) to at most ``max_tilt_deg`` from it (None:
+    :data:`MAX_TILT_DEG`), in the plane of n and the shaft (its tilt azimuth kept); and whether it was turned."""
+    limit = math.radians(MAX_TILT_DEG if max_tilt_deg is None else max_tilt_deg)
+    if n[2] >= math.cos(limit):
+        return (n[0], n[1], n[2]), False
+    horizontal = math.hypot(n[0], n[1])
+    s = math.sin(limit) / horizontal
+    return (n[0] * s, n[1] * s, math.cos(limit)), True
+
+
 def _node(pm, name: str):
     n = pm.get_node(name, False)
     if n is None:
@@ -65,6 +78,9 @@ def _node(pm, name: str):
     return n
 
 
+#: the largest angle between the ground's normal and the shaft the rotor FMU takes [deg] (its tables' last tilt
+#: node); a steeper ground (the aircraft banked or pitched past it near the ground) is fed at this tilt, counted
+MAX_TILT_DEG = GROUND_MAX_TILT_DEG - 1e-6  # a microdegree inside: the clamped normal's rounding stays within it
 #: the rotor FMU's ground inputs for no ground: its start values (far beyond the image's fade-out at 10 R, where the
 #: FMU's outputs are the ground-less FMU's to the bit: tests/test_fmu_ground.py)
 NO_GROUND = (GROUND_HEIGHT_START, 0.0, 0.0, 1.0)
@@ -72,12 +88,15 @@ NO_GROUND = (GROUND_HEIGHT_START, 0.0, 0.0, 1.0)
 
 class GroundFeed:
     """The hub's height above the terrain and the ground's normal from the aircraft's state now (module
-    docstring); :meth:`inputs` is the rotor FMU's ``ground_height``, ``ground_normal_x/y/z``, or
-    :data:`NO_GROUND` with ``present`` False (the reference flight out of ground effect at the same height)."""
+    docstring); :meth:`inputs` is the rotor FMU's ``ground_height``, ``ground_normal_x/y/z`` (the normal at most
+    :data:`MAX_TILT_DEG` from the shaft, counted in ``tilt_clamps``), or :data:`NO_GROUND` with ``present`` False
+    (the reference flight out of ground effect at the same height)."""
 
     def __init__(self, fdm, frame: HubFrame, present: bool = True) -> None:
         pm = fdm.get_property_manager()
         self.frame, self.present = frame, present
+        #: frames whose normal was steeper than MAX_TILT_DEG from the shaft and fed at it (clamp_tilt)
+        self.tilt_clamps = 0
         self.cg_height = _node(pm, CG_HEIGHT)
         self.attitude = tuple(_node(pm, p) for p in ATTITUDE)
 
@@ -90,7 +109,8 @@ class GroundFeed:
         if not self.present:
             return NO_GROUND
         theta, phi = (n.get_double_value() for n in self.attitude)
-        n = ground_normal_hub(theta, phi, self.frame)
+        n, clamped = clamp_tilt(ground_normal_hub(theta, phi, self.frame))
+        self.tilt_clamps += clamped
         return (hub_height_m(self.cg_height.get_double_value(), theta, phi, self.frame), n[0], n[1], n[2])
 
 

@@ -1,7 +1,8 @@
 """The closed-loop pilot of a scenario's ``[pilot]`` table: holds flown as a pilot flies them.
 
 * **Speed → pitch attitude** (outer loop): too slow, nose down.  θ_cmd = θ(0) − (k_p e_V + k_i ∫e_V),
-  e_V = V_target − CAS [kt], bounded to [pitch_min_deg, pitch_max_deg] and moving at most pitch_rate_limit_deg_s.
+  e_V = V_target − CAS [kt] (``signed``: the CAS's forward part CAS u/V_t, for a deceleration to a hover),
+  bounded to [pitch_min_deg, pitch_max_deg] and moving at most pitch_rate_limit_deg_s.
   The integral makes the loop follow a ramp of the target without a standing error (the attitude the
   acceleration needs and the drag's trim change are both its output).
 * **Pitch attitude → longitudinal cyclic** (inner loop, with pitch-rate damping): forward stick is nose down, so
@@ -145,7 +146,8 @@ class Pilot:
         s, out = self.sensors, self._out
         if self.pitch is not None:
             if self.speed is not None:
-                target, rate = self.speed.pitch_command_deg(t, s.cas_kt(), dt), 0.0
+                speed = s.forward_cas_kt() if self.speed.hold.signed else s.cas_kt()
+                target, rate = self.speed.pitch_command_deg(t, speed, dt), 0.0
             else:
                 target, rate = self.pitch.target(t)
             out["longitudinal"] = self.pitch.command(target - s.theta_deg(), rate - s.q_deg_s(), dt)
@@ -185,8 +187,15 @@ class Sensors:
         self.theta_deg, self.phi_deg, self.psi_deg = (node(f"attitude/{a}-deg") for a in ("theta", "phi", "psi"))
         self._p, self._q, self._r = (node(f"velocities/{c}-rad_sec") for c in "pqr")
         self.cas_kt = node("velocities/vc-kts")
+        self._u, self._vt = node("velocities/u-aero-fps"), node("velocities/vt-fps")
         self.h_ft = node("position/h-sl-ft")
         self.hdot_fps = node("velocities/h-dot-fps")
+
+    def forward_cas_kt(self) -> float:
+        """The CAS's forward part, CAS u/V_t [kt] (u, V_t of the air relative to the aircraft): signed, negative
+        flying backwards, continuous through the hover (0 at V_t = 0)."""
+        vt = self._vt()
+        return self.cas_kt() * self._u() / vt if vt > 0.0 else 0.0
 
     def p_deg_s(self) -> float:
         return self._p() * DEG

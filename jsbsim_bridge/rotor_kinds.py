@@ -34,6 +34,7 @@ from .rotor_fmu_kind import AFCS_GAIN_SCALES, ROTOR_STEP_S, RotorFmuCoupling, tr
 from .scenario import Initial
 from .trim import TrimResult, trim
 from .trim import residual as trim_residual
+from .units import body_to_hub_vector
 
 #: the FMU's disk grid for the blade-element rotor (radii × azimuths): its elements' inflow is interpolated from it,
 #: so the azimuths resolve the harmonics the rotor's loads excite (the default 8 would alias them)
@@ -134,6 +135,12 @@ class MainRotor(ABC):
         """Q Ω of the main rotor [ft·lbf/s], for the rotor-speed model."""
         return self.coupling.main_rotor_power_ftlbf_s()
 
+    def main_rotor_thrust_lbf(self) -> float:
+        """The main rotor's thrust [lbf]: the hub force applied (``bridge/rotor-force-*``) up the shaft, −z in hub
+        axes (FGRotor's kind: its own thrust)."""
+        force = [n.get_double_value() for n in self.coupling.force_nodes]
+        return -body_to_hub_vector(self.coupling.frame_hub, force)[2]
+
     def report(self) -> dict | None:
         """What the summary records of this rotor besides the common keys (None: nothing)."""
         return None
@@ -165,6 +172,10 @@ class FGRotorMain(MainRotor):
 
     def before_run(self, t: float, dt: float) -> None:
         self.coupling.frame(t, dt)
+
+    def main_rotor_thrust_lbf(self) -> float:
+        """FGRotor's thrust (``propulsion/engine/thrust-lbs``) [lbf]."""
+        return self.coupling.nodes.thrust.get_double_value()
 
     @property
     def warms_up(self) -> bool:  # the FMU's step and the downwash it writes: all undone or written again
@@ -239,8 +250,11 @@ class RotorFmuMain(MainRotor):
         self.coupling.frame(t, dt)
 
     def report(self) -> dict:
-        """summary.json's ``rotor_fmu``: the internal step and the trim point's ``trim_derivatives``."""
-        return {"internal_step_s": self.coupling.fmu.step_s, **(self.cyclic or {})}
+        """summary.json's ``rotor_fmu``: the internal step, the trim point's ``trim_derivatives`` and, with the
+        ground, the frames whose ground normal was clamped to the FMU's tilt limit (``ground.clamp_tilt``)."""
+        ground = self.coupling.ground
+        extra = {"ground_tilt_clamped_frames": ground.tilt_clamps} if ground is not None else {}
+        return {"internal_step_s": self.coupling.fmu.step_s, **(self.cyclic or {}), **extra}
 
 
 #: the ``--rotor`` names and their kinds

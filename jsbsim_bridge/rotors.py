@@ -1,7 +1,12 @@
 """``rotor-inflow rotors``: every scenario flown with FGRotor and with the blade-element rotor, compared.
 
-For each scenario: two runs (``sim.run`` with ``--rotor fgrotor`` and ``--rotor blade-element``, the same
-truncation), one comparison figure (``plots.compare_runs``) and a row per run in ``rotors.md`` / ``rotors.json``:
+The default list is every shipped scenario, the flights near the ground (``hover_ige``, ``takeoff``, ``landing``)
+among them; ``--rotors`` chooses the rotors (``fgrotor,fmu`` flies FGRotor's scalar ground effect against the rotor
+FMU's ground plane; ``rotor-inflow ground-effect`` measures the power against the height: ``ground_flights.py``).
+
+For each scenario: a run per rotor (``sim.run`` with ``--rotor fgrotor`` and ``--rotor blade-element`` by default,
+the same truncation), one comparison figure (``plots.compare_runs``) and a row per run in ``rotors.md`` /
+``rotors.json``:
 exit, trim iterations, the speed, height, attitude and heading at the end against the start, the largest attitude
 excursion, and the p99 of the per-frame rotor + inflow time (the inflow step for FGRotor, the blades and the inflow
 for the blade-element rotor).
@@ -59,9 +64,10 @@ def markdown(rows: list[dict]) -> str:
                            "Δφ max [°]", "Δψ end [°]", "p99 step [µs]"], body)  # fmt: skip
 
 
-def compare_rotors(names, out: Path, odd: int = 4, even: int | None = 2, fmu_cache: Path | None = None) -> list[dict]:
-    """Fly each scenario with both rotors into out/NAME/{fgrotor,blade-element}; write out/NAME.png, rotors.md and
-    rotors.json; return the rows."""
+def compare_rotors(names, out: Path, odd: int = 4, even: int | None = 2, fmu_cache: Path | None = None,
+                   rotors: tuple[str, ...] = ROTORS) -> list[dict]:  # fmt: skip
+    """Fly each scenario with each rotor into out/NAME/ROTOR; write out/NAME.png, rotors.md and rotors.json; return
+    the rows."""
     from .plots import compare_runs
     from .scenario import find_scenario, load_scenario
     from .sim import RunOptions, run
@@ -71,7 +77,7 @@ def compare_rotors(names, out: Path, odd: int = 4, even: int | None = 2, fmu_cac
     for name in names:
         scenario = load_scenario(find_scenario(name))
         folders = {}
-        for rotor in ROTORS:
+        for rotor in rotors:
             folder = out / scenario.name / rotor
             opts = RunOptions(out=folder, odd=odd, even=even, rotor=rotor)
             if fmu_cache is not None:

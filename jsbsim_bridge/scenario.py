@@ -180,7 +180,8 @@ PILOT_HOLDS: dict[str, tuple[str | None, str]] = {
 #: deg/s (ft/s) of the rate error, ki per deg·s (ft·s) of the integrated error; limit: |command| <= limit, in (0, 1]
 PILOT_GAINS = ("kp", "kd", "ki", "limit")
 #: the speed hold's: kp [deg of pitch attitude per kt], ki [deg per kt·s], each in [0, 10]; the attitude command's
-#: bounds pitch_min_deg < pitch_max_deg, each in [-45, 45], and its rate limit pitch_rate_limit_deg_s in (0, 60]
+#: bounds pitch_min_deg < pitch_max_deg, each in [-45, 45], and its rate limit pitch_rate_limit_deg_s in (0, 60];
+#: optional ``signed`` (a boolean, default false: SpeedHold.signed)
 SPEED_GAINS = ("kp", "ki", "pitch_min_deg", "pitch_max_deg", "pitch_rate_limit_deg_s")
 #: the main rotors a [pilot.gains.<rotor>] table may name (the bridge's --rotor kinds, aircraft.ROTORS)
 ROTOR_NAMES = ("fgrotor", "blade-element", "fmu")
@@ -209,6 +210,9 @@ class SpeedHold:
     pitch_min_deg: float
     pitch_max_deg: float
     pitch_rate_limit_deg_s: float
+    #: the speed flown as the CAS's forward part, CAS u/V_t (negative flying backwards), in place of the CAS (a
+    #: magnitude): a deceleration to a hover, where the CAS alone would read a backward drift as speed to lose
+    signed: bool = False
 
 
 @dataclass(frozen=True)
@@ -321,10 +325,10 @@ class _Checker:
             raise self.fail(prefix + key, value, "empty", allowed)
         return value
 
-    def boolean(self, table: Mapping[str, Any], key: str, default: bool) -> bool:
-        value = self._raw(table, key, "", default, "true or false")
+    def boolean(self, table: Mapping[str, Any], key: str, default: bool, prefix: str = "") -> bool:
+        value = self._raw(table, key, prefix, default, "true or false")
         if not isinstance(value, bool):
-            raise self.fail(key, value, f"not a boolean but {_kind(value)}", "true or false")
+            raise self.fail(prefix + key, value, f"not a boolean but {_kind(value)}", "true or false")
         return value
 
     def integer_choice(self, table: Mapping[str, Any], key: str, choices: tuple[int, ...], default: int) -> int:
@@ -508,7 +512,7 @@ def _pilot(c: _Checker, doc: Mapping[str, Any]) -> PilotConfig | None:
         raw = c.table(table, hold, "pilot.")
         target_key = PILOT_HOLDS[hold][1]
         if hold == "speed":
-            c.keys(raw, ("t_s", target_key, *SPEED_GAINS), prefix)
+            c.keys(raw, ("t_s", target_key, *SPEED_GAINS, "signed"), prefix)
             lo = c.number(raw, "pitch_min_deg", _PITCH_BOUND_DEG, prefix)
             hi = c.number(raw, "pitch_max_deg", _PITCH_BOUND_DEG, prefix)
             if hi <= lo:
@@ -517,7 +521,8 @@ def _pilot(c: _Checker, doc: Mapping[str, Any]) -> PilotConfig | None:
             holds[hold] = SpeedHold(target=_target(c, raw, hold, prefix), kp=c.number(raw, "kp", _SPEED_GAIN, prefix),
                                     ki=c.number(raw, "ki", _SPEED_GAIN, prefix), pitch_min_deg=lo, pitch_max_deg=hi,
                                     pitch_rate_limit_deg_s=c.number(raw, "pitch_rate_limit_deg_s", _PITCH_RATE,
-                                                                    prefix))  # fmt: skip
+                                                                    prefix),
+                                    signed=c.boolean(raw, "signed", False, prefix))  # fmt: skip
         else:
             c.keys(raw, ("t_s", target_key, *PILOT_GAINS), prefix)
             kp, kd, ki = (c.number(raw, k, _STICK_GAIN, prefix) for k in ("kp", "kd", "ki"))

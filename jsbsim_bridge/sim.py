@@ -231,7 +231,8 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
             inputs = ControlInputs(fdm, scenario, udp=receiver, pilot=pilot)
             fh = stack.enter_context(frames_path.open("w", newline=""))
             recorder = FrameRecorder(fh, fdm, PILOT_COMMANDS, ground=GroundFeed(fdm, main.coupling.frame_hub),
-                                     power=main.main_rotor_power_ftlbf_s)  # fmt: skip
+                                     power=main.main_rotor_power_ftlbf_s,
+                                     thrust=main.main_rotor_thrust_lbf)  # fmt: skip
             n_frames = int(round(duration / dt))
             bar = stack.enter_context(progress(n_frames, f"flight {scenario.name}", opts.progress, unit="frame"))
             if opts.realtime:
