@@ -45,7 +45,7 @@ ROTORS = ("fgrotor", "fmu")
 WINDOWS_S = {"hover_ige": (5.0, 20.0), "takeoff": (0.5, 3.0), "landing": (55.0, 70.0)}
 BEGIN, END = "<!-- ground-effect:begin -->", "<!-- ground-effect:end -->"
 COLUMNS = ("t_s", "ground_height_m", "main_power_kw", "main_thrust_lbf", "fg_vi_fps", "lambda_0", "rotor_rpm", "h_ft",
-           "vc_kt")  # fmt: skip
+           "vc_kt", "u_fps", "v_fps", "w_fps")  # fmt: skip
 
 
 def read_frames(path: Path) -> dict[str, np.ndarray]:

@@ -8,6 +8,8 @@
 * **Pitch attitude → longitudinal cyclic** (inner loop, with pitch-rate damping): forward stick is nose down, so
   the stick is −(k_p e_θ + k_d (θ̇_target − q) + k_i ∫e_θ), e_θ = θ_cmd − θ [deg], q in deg/s.
 * **Roll attitude → lateral cyclic** (wings level: the target defaults to the trimmed φ): right stick rolls right.
+  With ``[pilot.lateral_speed]`` its target is that outer loop's: the sideways velocity through the roll attitude,
+  drifting right, roll left (:class:`LateralSpeedLoop`).
 * **Heading → pedal**: a positive pedal offset yaws the nose left (more tail-rotor thrust against the main rotor's
   torque; measured, ``pilot_design``); the heading error wrapped to ±180°, the yaw rate r as its rate.
 * **Height → collective**: collective up climbs; ḣ as the rate.
@@ -33,6 +35,7 @@ from .scenario import PilotConfig, PilotHold, SpeedHold
 TRIM_SUMS = {"longitudinal": "fcs/longitudinal-cmd-trim-sum", "lateral": "fcs/lateral-cmd-trim-sum",
              "pedal": "fcs/pedal-cmd-trim-sum", "collective": "fcs/collective-cmd-trim-sum"}  # fmt: skip
 DEG = 180.0 / math.pi
+FPS_KT = 0.3048 * 3600.0 / 1852.0  # [kt per ft/s] exact
 
 
 def wrap_deg(angle_deg: float) -> float:
@@ -106,6 +109,30 @@ class SpeedLoop:
         return self.theta_cmd_deg
 
 
+class LateralSpeedLoop:
+    """The lateral speed hold (a ``LateralSpeedHold``): the roll-attitude command [deg] from the error of the air's
+    sideways velocity [kt]: drifting right of the target, roll left.  φ_cmd = φ(0) + k_p e + k_i ∫e within
+    ±roll_limit_deg of φ(0), moving at most roll_rate_limit_deg_s.  A bank Δφ tilts the thrust (≈ the weight), so
+    v̇ = g Δφ: the speed loop's plant, whose gains it takes."""
+
+    def __init__(self, hold, v0_kt: float, phi0_deg: float) -> None:
+        self.hold, self.v0_kt, self.phi0_deg = hold, v0_kt, phi0_deg
+        self.loop = Loop(hold.kp, 0.0, hold.ki)
+        self.phi_cmd_deg = phi0_deg
+        self.rate_limited_frames = 0
+
+    def roll_command_deg(self, t: float, v_kt: float, dt: float) -> float:
+        h = self.hold
+        target = h.target.at(t)[0] if h.target is not None else self.v0_kt
+        u = self.loop.command(target - v_kt, 0.0, dt, -h.roll_limit_deg, h.roll_limit_deg)
+        step, max_step = self.phi0_deg + u - self.phi_cmd_deg, h.roll_rate_limit_deg_s * dt
+        if abs(step) > max_step:
+            step = math.copysign(max_step, step)
+            self.rate_limited_frames += 1
+        self.phi_cmd_deg += step
+        return self.phi_cmd_deg
+
+
 class Pilot:
     """The ``[pilot]`` holds flown on the aircraft's state (:class:`Sensors`); :meth:`commands` gives, per frame,
     each driven control's offset from trim (the control the rotor sees, normalised).  ``travel``: control → the
@@ -127,6 +154,8 @@ class Pilot:
         self.heading = hold(config.heading, -1.0, psi0_deg, "pedal")
         self.height = hold(config.height, 1.0, h0_ft, "collective")
         self.speed = SpeedLoop(config.speed, speed0_kt, theta0_deg) if config.speed else None
+        self.lateral_speed = (LateralSpeedLoop(config.lateral_speed, sensors.lateral_kt(), phi0_deg)
+                              if config.lateral_speed else None)  # fmt: skip
         self._out = dict.fromkeys(config.controls(), 0.0)
 
     @classmethod
@@ -152,7 +181,10 @@ class Pilot:
                 target, rate = self.pitch.target(t)
             out["longitudinal"] = self.pitch.command(target - s.theta_deg(), rate - s.q_deg_s(), dt)
         if self.roll is not None:
-            target, rate = self.roll.target(t)
+            if self.lateral_speed is not None:
+                target, rate = self.lateral_speed.roll_command_deg(t, s.lateral_kt(), dt), 0.0
+            else:
+                target, rate = self.roll.target(t)
             out["lateral"] = self.roll.command(target - s.phi_deg(), rate - s.p_deg_s(), dt)
         if self.heading is not None:
             target, rate = self.heading.target(t)
@@ -165,10 +197,12 @@ class Pilot:
     def report(self) -> dict:
         """Frames each hold spent at a limit (its command, or the speed hold's attitude command, clamped)."""
         holds = {"speed": self.speed, "pitch": self.pitch, "roll": self.roll, "heading": self.heading,
-                 "height": self.height}  # fmt: skip
+                 "height": self.height, "lateral_speed": self.lateral_speed}  # fmt: skip
         report = {"saturated_frames": {k: h.loop.saturated_frames for k, h in holds.items() if h is not None}}
         if self.speed is not None:
             report["pitch_rate_limited_frames"] = self.speed.rate_limited_frames
+        if self.lateral_speed is not None:
+            report["roll_rate_limited_frames"] = self.lateral_speed.rate_limited_frames
         return report
 
 
@@ -188,6 +222,7 @@ class Sensors:
         self._p, self._q, self._r = (node(f"velocities/{c}-rad_sec") for c in "pqr")
         self.cas_kt = node("velocities/vc-kts")
         self._u, self._vt = node("velocities/u-aero-fps"), node("velocities/vt-fps")
+        self._v = node("velocities/v-aero-fps")
         self.h_ft = node("position/h-sl-ft")
         self.hdot_fps = node("velocities/h-dot-fps")
 
@@ -196,6 +231,10 @@ class Sensors:
         flying backwards, continuous through the hover (0 at V_t = 0)."""
         vt = self._vt()
         return self.cas_kt() * self._u() / vt if vt > 0.0 else 0.0
+
+    def lateral_kt(self) -> float:
+        """The aircraft's sideways velocity through the air at the CG (body y, right positive) [kt]."""
+        return self._v() * FPS_KT
 
     def p_deg_s(self) -> float:
         return self._p() * DEG

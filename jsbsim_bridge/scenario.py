@@ -30,7 +30,7 @@ File layout (``scenarios/*.toml``)::
     control = "collective"         # "collective", "lateral", "longitudinal" or "pedal"
     t_s = [0.0, 1.0, 1.5]          # finite, strictly increasing, at least one point
     value = [0.0, 0.05, 0.05]      # same length as t_s, each in [-1, 1]
-    [pilot.<hold>]                 # optional closed-loop holds: speed, pitch, roll, heading, height (PILOT_HOLDS)
+    [pilot.<hold>]                 # optional closed-loop holds: speed, pitch, roll, heading, height, lateral_speed
     t_s = [0.0, 40.0]              # optional target track (absent: hold the value at t = 0), with
     target_kt = [0.0, 100.0]       #   target_kt (speed), target_deg (pitch, roll, heading) or target_ft (height)
     kp = 0.05                      # gains >= 0 and limits: see PILOT_GAINS and docs/scenarios.md
@@ -81,6 +81,7 @@ __all__ = [
     "PilotConfig",
     "PilotHold",
     "SpeedHold",
+    "LateralSpeedHold",
     "TargetTrack",
     "Scenario",
     "ScenarioError",
@@ -175,6 +176,7 @@ PILOT_HOLDS: dict[str, tuple[str | None, str]] = {
     "roll": ("lateral", "target_deg"),
     "heading": ("pedal", "target_deg"),
     "height": ("collective", "target_ft"),
+    "lateral_speed": (None, "target_kt"),  # drives the roll hold's target
 }
 #: the gains of the stick holds, each in [0, 1] (stick, full travel 1, per unit of error): kp per deg (ft), kd per
 #: deg/s (ft/s) of the rate error, ki per deg·s (ft·s) of the integrated error; limit: |command| <= limit, in (0, 1]
@@ -183,10 +185,16 @@ PILOT_GAINS = ("kp", "kd", "ki", "limit")
 #: bounds pitch_min_deg < pitch_max_deg, each in [-45, 45], and its rate limit pitch_rate_limit_deg_s in (0, 60];
 #: optional ``signed`` (a boolean, default false: SpeedHold.signed)
 SPEED_GAINS = ("kp", "ki", "pitch_min_deg", "pitch_max_deg", "pitch_rate_limit_deg_s")
+#: the lateral speed hold's (the roll hold's outer loop): kp [deg of roll attitude per kt], ki [deg per kt·s], each
+#: in [0, 10]; roll_limit_deg, the roll command's bound about the trimmed roll attitude, in (0, 45]; its rate limit
+#: roll_rate_limit_deg_s in (0, 60]
+LATERAL_SPEED_GAINS = ("kp", "ki", "roll_limit_deg", "roll_rate_limit_deg_s")
 #: the main rotors a [pilot.gains.<rotor>] table may name (the bridge's --rotor kinds, aircraft.ROTORS)
 ROTOR_NAMES = ("fgrotor", "blade-element", "fmu")
 #: the gains a [pilot.gains.<rotor>.<hold>] table may replace: a stick hold's, the speed hold's
 ROTOR_GAINS = {"stick": ("kp", "kd", "ki"), "speed": ("kp", "ki")}
+#: the holds of an outer loop (an attitude's target, no control of their own), whose rotor gains are ROTOR_GAINS's speed
+OUTER_HOLDS = ("speed", "lateral_speed")
 
 
 @dataclass(frozen=True)
@@ -216,6 +224,19 @@ class SpeedHold:
 
 
 @dataclass(frozen=True)
+class LateralSpeedHold:
+    """The lateral speed hold, the roll hold's outer loop: the air's sideways velocity at the CG [kt, right
+    positive] → roll-attitude command [deg], within ±roll_limit_deg of the trimmed roll attitude (a hover's
+    position held against drift)."""
+
+    target: TargetTrack | None
+    kp: float
+    ki: float
+    roll_limit_deg: float
+    roll_rate_limit_deg_s: float
+
+
+@dataclass(frozen=True)
 class PilotConfig:
     """The ``[pilot]`` table: the holds flown (None: off)."""
 
@@ -224,12 +245,13 @@ class PilotConfig:
     roll: PilotHold | None = None
     heading: PilotHold | None = None
     height: PilotHold | None = None
+    lateral_speed: LateralSpeedHold | None = None
     #: rotor → hold → gain → value: the [pilot.gains.<rotor>.<hold>] tables (empty: the holds' gains for every rotor)
     gains: Mapping[str, Mapping[str, Mapping[str, float]]] = field(default_factory=dict, hash=False)
 
     def controls(self) -> dict[str, str]:
         """The controls the pilot drives → the hold that drives each."""
-        return {PILOT_HOLDS[h][0]: h for h in PILOT_HOLDS if h != "speed" and getattr(self, h) is not None}
+        return {PILOT_HOLDS[h][0]: h for h in PILOT_HOLDS if h not in OUTER_HOLDS and getattr(self, h) is not None}
 
     def for_rotor(self, rotor: str) -> PilotConfig:
         """The holds flown with this main rotor: its [pilot.gains.<rotor>] gains in place of the holds' own."""
@@ -480,12 +502,13 @@ def _track(c: _Checker, raw: Mapping[str, Any], prefix: str, value_key: str,
 
 #: the targets' ranges: speed [kt], pitch and roll attitude, heading [deg], height [ft]
 _TARGETS = {"speed": _Interval(0.0, 200.0), "pitch": _Interval(-45.0, 45.0), "roll": _Interval(-60.0, 60.0),
-            "heading": _HEADING_DEG, "height": _ALTITUDE_FT}  # fmt: skip
+            "heading": _HEADING_DEG, "height": _ALTITUDE_FT, "lateral_speed": _Interval(-60.0, 60.0)}  # fmt: skip
 _STICK_GAIN = _Interval(0.0, 1.0)
 _STICK_LIMIT = _Interval(0.0, 1.0, lo_closed=False)
 _SPEED_GAIN = _Interval(0.0, 10.0)
 _PITCH_BOUND_DEG = _Interval(-45.0, 45.0)
 _PITCH_RATE = _Interval(0.0, 60.0, lo_closed=False)
+_ROLL_LIMIT_DEG = _Interval(0.0, 45.0, lo_closed=False)
 
 
 def _target(c: _Checker, raw: Mapping[str, Any], hold: str, prefix: str) -> TargetTrack | None:
@@ -523,6 +546,13 @@ def _pilot(c: _Checker, doc: Mapping[str, Any]) -> PilotConfig | None:
                                     pitch_rate_limit_deg_s=c.number(raw, "pitch_rate_limit_deg_s", _PITCH_RATE,
                                                                     prefix),
                                     signed=c.boolean(raw, "signed", False, prefix))  # fmt: skip
+        elif hold == "lateral_speed":
+            c.keys(raw, ("t_s", target_key, *LATERAL_SPEED_GAINS), prefix)
+            holds[hold] = LateralSpeedHold(_target(c, raw, hold, prefix), kp=c.number(raw, "kp", _SPEED_GAIN, prefix),
+                                           ki=c.number(raw, "ki", _SPEED_GAIN, prefix),
+                                           roll_limit_deg=c.number(raw, "roll_limit_deg", _ROLL_LIMIT_DEG, prefix),
+                                           roll_rate_limit_deg_s=c.number(raw, "roll_rate_limit_deg_s", _PITCH_RATE,
+                                                                          prefix))  # fmt: skip
         else:
             c.keys(raw, ("t_s", target_key, *PILOT_GAINS), prefix)
             kp, kd, ki = (c.number(raw, k, _STICK_GAIN, prefix) for k in ("kp", "kd", "ki"))
@@ -536,6 +566,14 @@ def _pilot(c: _Checker, doc: Mapping[str, Any]) -> PilotConfig | None:
             key = "t_s" if "t_s" in table["pitch"] else "target_deg"
             raise c.fail(f"pilot.pitch.{key}", table["pitch"][key], "a pitch target with [pilot.speed] on",
                          "no t_s or target_deg in [pilot.pitch] when [pilot.speed] sets its target")  # fmt: skip
+    if "lateral_speed" in holds:
+        if "roll" not in holds:
+            raise c.fail("pilot.lateral_speed", dict(table["lateral_speed"]), "a lateral speed hold without a roll "
+                         "hold", "[pilot.lateral_speed] with [pilot.roll] (its inner loop)")  # fmt: skip
+        if holds["roll"].target is not None:
+            key = "t_s" if "t_s" in table["roll"] else "target_deg"
+            raise c.fail(f"pilot.roll.{key}", table["roll"][key], "a roll target with [pilot.lateral_speed] on",
+                         "no t_s or target_deg in [pilot.roll] when [pilot.lateral_speed] sets its target")  # fmt: skip
     return PilotConfig(**holds, gains=_rotor_gains(c, table, holds))
 
 
@@ -550,8 +588,8 @@ def _rotor_gains(c: _Checker, table: Mapping[str, Any], holds: Mapping[str, Any]
         for hold in per:
             prefix = f"pilot.gains.{rotor}.{hold}."
             g = c.table(per, hold, f"pilot.gains.{rotor}.")
-            allowed, interval = (ROTOR_GAINS["speed"], _SPEED_GAIN) if hold == "speed" else (ROTOR_GAINS["stick"],
-                                                                                              _STICK_GAIN)  # fmt: skip
+            outer = hold in OUTER_HOLDS
+            allowed, interval = (ROTOR_GAINS["speed"], _SPEED_GAIN) if outer else (ROTOR_GAINS["stick"], _STICK_GAIN)
             c.keys(g, allowed, prefix)
             out.setdefault(rotor, {})[hold] = {k: c.number(g, k, interval, prefix) for k in g}
     return out
