@@ -42,7 +42,7 @@ import math
 from .aircraft import ROTOR_FORCE_PROPERTIES, ROTOR_MOMENT_PROPERTIES, RotorGeometry
 from .coupling import BridgeError, Coupling
 from .ground import GroundFeed
-from .rotor_fmu import RotorFmu
+from .rotor_fmu import FMU_INPUTS, GROUND_INPUTS, RotorFmu
 from .units import FT_M, LBF_N, LBFFT_NM, RPM_RAD_S, SLUG_FT3_KG_M3, body_to_hub_vector, freestream_hub, hub_to_body
 
 #: FCS outputs (the lags' outputs, flown) and the lags' inputs (their settled values, trimmed): rotor_control.xml
@@ -96,6 +96,8 @@ class RotorFmuCoupling(Coupling):
         self.inputs: list[float] = []  # the last inputs, in the FMU's input_names order
         #: the ground plane's inputs (None: the FMU has none; ``ground`` False: fed no ground, GroundFeed.present)
         self.ground = GroundFeed(fdm, self.frame_hub, present=ground) if getattr(fmu, "ground", False) else None
+        #: the inputs' names in the order fmu_inputs gives them (RotorFmu.input_names)
+        self.input_names = (*FMU_INPUTS, *GROUND_INPUTS) if self.ground is not None else FMU_INPUTS
 
     # ---- the inputs ----
     def blade_pitch(self, settled: bool = False) -> tuple[float, float, float]:
@@ -156,7 +158,7 @@ class RotorFmuCoupling(Coupling):
 
     def input_dict(self) -> dict[str, float]:
         """The last inputs by name (for reports and tests)."""
-        return dict(zip(self.fmu.input_names, self.inputs, strict=True))
+        return dict(zip(self.input_names, self.inputs, strict=True))
 
     # ---- the loads ----
     def _write_loads(self) -> None:
@@ -208,7 +210,7 @@ class RotorFmuCoupling(Coupling):
 def _derivative(coupling, name: str, outputs: tuple[str, ...], delta: float) -> list[float]:
     """Central differences of the FMU's periodic steady states at the last inputs: d(outputs)/d(input ``name``)."""
     base = list(coupling.inputs)
-    i = coupling.fmu.input_names.index(name)
+    i = coupling.input_names.index(name)
     ys = []
     for sign in (1.0, -1.0):
         x = list(base)
