@@ -195,10 +195,22 @@ def plot(flights: dict, rows: list[dict], out: Path, radius_m: float, rate_hz: i
     return paths
 
 
+def _reusable(folder: Path, scenario_file: Path, truncation: list) -> bool:
+    """An earlier flight in ``folder`` that completed with this truncation after the scenario file last changed."""
+    summary = folder / "summary.json"
+    if not (summary.is_file() and (folder / "frames.csv").is_file()):
+        return False
+    s = json.loads(summary.read_text())
+    return (s.get("exit_reason") == "completed" and s.get("truncation") == truncation
+            and summary.stat().st_mtime > scenario_file.stat().st_mtime)  # fmt: skip
+
+
 def fly(scenarios, out: Path, odd: int = 12, even: int | None = 8, rotors=ROTORS, fmu_cache: Path | None = None,
-        duration_s: float | None = None, progress: bool | None = False) -> tuple[list[dict], dict]:  # fmt: skip
+        duration_s: float | None = None, progress: bool | None = False,
+        reuse: bool = False) -> tuple[list[dict], dict]:  # fmt: skip
     """Fly each scenario with each rotor, with the ground and without, into out/NAME/ROTOR/{ground,no_ground};
-    return the table's rows and the frames (``flights[scenario][rotor][ground]``)."""
+    return the table's rows and the frames (``flights[scenario][rotor][ground]``).  ``reuse``: a flight already in
+    its folder, completed with this truncation after its scenario file last changed, is read instead of flown."""
     from .aircraft import rotor_geometry
     from .scenario import find_scenario, load_scenario
     from .sim import RunOptions, run
@@ -206,13 +218,18 @@ def fly(scenarios, out: Path, odd: int = 12, even: int | None = 8, rotors=ROTORS
     radius_m = rotor_geometry().radius_ft * FT_M
     rows, flights = [], {}
     for name in scenarios:
-        scenario = load_scenario(find_scenario(name))
+        path = find_scenario(name)
+        scenario = load_scenario(path)
         if scenario.name not in WINDOWS_S:
             raise InflowConfigError(f"scenario {scenario.name!r}: allowed {', '.join(WINDOWS_S)} (a window each)")
         for rotor in rotors:
             runs = {}
             for ground in (True, False):
                 folder = out / scenario.name / rotor / ("ground" if ground else "no_ground")
+                if reuse and duration_s is None and _reusable(folder, path, [odd, even]):
+                    runs[ground] = read_frames(folder / "frames.csv")
+                    print(f"{scenario.name} / {rotor} / {'ground' if ground else 'no ground'}: reused", flush=True)
+                    continue
                 opts = RunOptions(out=folder, odd=odd, even=even, rotor=rotor, ground=ground, duration_s=duration_s,
                                   progress=progress)  # fmt: skip
                 if fmu_cache is not None:
@@ -246,6 +263,9 @@ def register(sub) -> None:
     p.add_argument("--out", type=Path, default=Path("results") / "ground_effect", help="output folder")
     p.add_argument("--doc", type=Path, default=None,
                    help=f"rewrite the table between the {BEGIN} and {END} lines of this file")  # fmt: skip
+    p.add_argument("--reuse", action="store_true",
+                   help="read the flights already in --out that completed with this truncation after their scenario "
+                        "file last changed, instead of flying them again")  # fmt: skip
     p.add_argument("--figures", type=Path, default=None,
                    help="copy ground_effect_power.png and ground_effect_ratio.png into this folder")  # fmt: skip
     p.set_defaults(execute=run_ground_effect)
@@ -258,7 +278,7 @@ def run_ground_effect(args) -> int:
     from .cli import _even
 
     args.out.mkdir(parents=True, exist_ok=True)
-    rows, flights = fly(args.scenarios, args.out, args.odd, _even(args.even), progress=None)
+    rows, flights = fly(args.scenarios, args.out, args.odd, _even(args.even), progress=None, reuse=args.reuse)
     table = markdown(rows)
     print(table)
     (args.out / "ground_effect.md").write_text(table + "\n")
