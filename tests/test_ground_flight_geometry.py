@@ -172,18 +172,21 @@ def test_the_recorder_writes_the_hub_height_power_and_thrust():
 
 
 def test_the_flights_near_the_ground_load():
-    """hover_ige and takeoff start at a wheel height (the CG's altitude found at run time), landing from 60 kt."""
+    """hover_ige and takeoff start at a wheel height (the CG's altitude found at run time), landing from 40 kt; all
+    three hold the hover's position (the signed speed hold, the lateral speed hold)."""
     hover, takeoff, landing = (load_scenario(find_scenario(n)) for n in ("hover_ige", "takeoff", "landing"))
     assert (hover.initial.wheel_height_ft, hover.initial.speed_kt, hover.duration_s) == (5.0, 0.0, 20.0)
     assert takeoff.initial.wheel_height_ft == 1.0 and takeoff.pilot.height.target.value[-1] == 59.5
     assert landing.initial.wheel_height_ft is None
-    assert (landing.initial.altitude_ft, landing.initial.speed_kt) == (100.0, 60.0)
+    assert (landing.initial.altitude_ft, landing.initial.speed_kt) == (100.0, 40.0)
     assert landing.pilot.speed.target.value[-1] == 0.0 and landing.pilot.height.target.value[-1] == 11.8
     # the take-off's top: a hub height of 3 R = 66 ft, the hub 78 in above the CG
     g = rotor_geometry()
     assert takeoff.pilot.height.target.value[-1] + (g.hub_in[2] - g.cg_in[2]) / 12.0 == pytest.approx(3 * g.radius_ft)
     for s in (hover, takeoff, landing):
         assert set(s.pilot.gains) == {"fmu"}  # the rotor FMU's aircraft's own design (accel_hover_to_100kt)
+        assert s.pilot.speed.signed and s.pilot.lateral_speed is not None and s.pilot.speed.target is not None \
+            if s is landing else s.pilot.speed.signed and s.pilot.speed.target is None  # fmt: skip
 
 
 def test_a_wheel_height_with_an_altitude_is_refused(tmp_path):
