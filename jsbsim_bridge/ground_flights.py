@@ -18,7 +18,7 @@ Each power is a Hann-weighted mean over its window (``trim.hann_weights``): the 
 shaft power has a 2/rev part of about ±70 % of its mean, which the window's leakage would otherwise leave in.
 
 Figures: ``ground_effect_power.png`` (each scenario's power against the hub's height, both rotors, with and without
-the ground; the power a running mean over one revolution) and ``ground_effect_ratio.png`` (the take-off's power
+the ground; the power a Hann-weighted mean over 1 s, SMOOTH_S) and ``ground_effect_ratio.png`` (the take-off's power
 ratio against z/R with Cheeseman & Bennett's).  ``--doc FILE`` rewrites the table between
 ``<!-- ground-effect:begin -->`` and ``<!-- ground-effect:end -->`` (docs/validation.md).
 
@@ -130,12 +130,19 @@ def markdown(rows: list[dict]) -> str:
                            "ratio", "P_i/P", "C&B 1 − (R/4z)² → on P_i", "core's hover → on P_i"], body)  # fmt: skip
 
 
-def _running_mean(y: np.ndarray, n: int) -> np.ndarray:
-    """The mean of the last n frames (fewer at the start)."""
-    c = np.cumsum(np.insert(y, 0, 0.0))
-    k = np.arange(1, y.size + 1)
-    lo = np.maximum(k - n, 0)
-    return (c[k] - c[lo]) / (k - lo)
+#: the figures' smoothing [s]: a centred Hann-weighted mean over 1 s (5.4 revolutions), which takes the rotor FMU's
+#: 2/rev swing of ±70 % down to a few kW (a plain mean over one revolution of 22.2 frames leaves ±40 kW)
+SMOOTH_S = 1.0
+
+
+def smooth(y: np.ndarray, n: int) -> np.ndarray:
+    """The centred Hann-weighted mean over n frames; NaN where the window would reach past the ends."""
+    from .trim import hann_weights
+
+    out = np.full(y.shape, np.nan)
+    if y.size >= n:
+        out[n // 2 : n // 2 + y.size - n + 1] = np.convolve(y, hann_weights(n)[::-1], mode="valid")
+    return out
 
 
 def plot(flights: dict, rows: list[dict], out: Path, radius_m: float, rate_hz: int = 120) -> list[Path]:
@@ -148,19 +155,21 @@ def plot(flights: dict, rows: list[dict], out: Path, radius_m: float, rate_hz: i
 
     colours = {"fgrotor": "tab:blue", "fmu": "tab:red"}
     names = {"fgrotor": "FGRotor", "fmu": "rotor FMU"}
+    n = int(round(SMOOTH_S * rate_hz))
     scenarios = list(flights)
     fig, axes = plt.subplots(1, len(scenarios), figsize=(5 * len(scenarios), 4.2), squeeze=False)
     for ax, sc in zip(axes[0], scenarios, strict=True):
         for rotor, by_ground in flights[sc].items():
             for ground, style in ((True, "-"), (False, "--")):
                 d = by_ground[ground]
-                rev = max(1, int(round(rate_hz * 60.0 / float(np.median(d["rotor_rpm"])))))  # frames per revolution
-                ax.plot(d["ground_height_m"] / radius_m, _running_mean(d["main_power_kw"], rev), style,
+                ax.plot(d["ground_height_m"] / radius_m, smooth(d["main_power_kw"], n), style,
                         color=colours.get(rotor), lw=1.0,
                         label=f"{names.get(rotor, rotor)}, {'ground' if ground else 'no ground'}")  # fmt: skip
         ax.set_title(sc)
+        if sc == "hover_ige":
+            ax.set_xlim(0.6, 1.1)  # a hover: one height, the two flights' powers apart
         ax.set_xlabel("hub height above the terrain z/R")
-        ax.set_ylabel("main-rotor power [kW] (mean over a revolution)")
+        ax.set_ylabel("main-rotor power [kW] (mean over 1 s)")
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
@@ -173,10 +182,9 @@ def plot(flights: dict, rows: list[dict], out: Path, radius_m: float, rate_hz: i
         ax.plot(zr, cheeseman_bennett(zr), "k-", lw=1.0, label="C&B 1 − (R/4z)² (induced power)")
         for rotor, by_ground in flights["takeoff"].items():
             on, off = by_ground[True], by_ground[False]
-            rev = max(1, int(round(rate_hz * 60.0 / float(np.median(on["rotor_rpm"])))))
-            n = min(on["t_s"].size, off["t_s"].size)
-            ratio = _running_mean(on["main_power_kw"][:n], 4 * rev) / _running_mean(off["main_power_kw"][:n], 4 * rev)
-            ax.plot(on["ground_height_m"][:n] / radius_m, ratio, color=colours.get(rotor), lw=1.0,
+            m = min(on["t_s"].size, off["t_s"].size)
+            ratio = smooth(on["main_power_kw"][:m], n) / smooth(off["main_power_kw"][:m], n)
+            ax.plot(on["ground_height_m"][:m] / radius_m, ratio, color=colours.get(rotor), lw=1.0,
                     label=f"{names.get(rotor, rotor)}: P ground / P no ground")  # fmt: skip
             share = next((r["induced_share"] for r in rows if r["scenario"] == "takeoff" and r["rotor"] == rotor), None)
             if share is not None:
@@ -184,7 +192,7 @@ def plot(flights: dict, rows: list[dict], out: Path, radius_m: float, rate_hz: i
                         label=f"C&B on its induced share {share:.2f}")  # fmt: skip
         ax.set_xlabel("hub height above the terrain z/R")
         ax.set_ylabel("power ratio at the same height and manoeuvre")
-        ax.set_title("takeoff: the ground's effect on the power (means over 4 revolutions)")
+        ax.set_title("takeoff: power with the ground / without (1 s means)", fontsize=10)
         ax.set_ylim(0.8, 1.05)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
