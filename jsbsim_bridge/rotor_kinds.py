@@ -150,6 +150,12 @@ class MainRotor(ABC):
             self.coupling.fmu.close()
 
 
+def _start(opts, x0):
+    """The trim's start: ``x0`` (a repeated trim, ``sim.trim_initial``), else the run's ``trim_start`` (the
+    trim table's sweep), else None (the trim's default)."""
+    return x0 if x0 is not None else getattr(opts, "trim_start", None)
+
+
 def _trim(fdm, coupling, initial: Initial, show_progress, x0=None, desc: str = "trim") -> TrimResult:
     return trim(fdm, coupling, initial.altitude_ft, initial.speed_kt, initial.heading_deg, initial.climb_fpm, x0=x0,
                 show_progress=show_progress, desc=desc)  # fmt: skip
@@ -168,7 +174,7 @@ class FGRotorMain(MainRotor):
 
     def trim(self, initial: Initial, x0=None) -> TrimResult:
         self.coupling.begin_trim()
-        return _trim(self.fdm, self.coupling, initial, self.opts.progress, x0=x0)
+        return _trim(self.fdm, self.coupling, initial, self.opts.progress, x0=_start(self.opts, x0))
 
     def before_run(self, t: float, dt: float) -> None:
         self.coupling.frame(t, dt)
@@ -237,7 +243,7 @@ class RotorFmuMain(MainRotor):
     def trim(self, initial: Initial, x0=None) -> TrimResult:
         """Trim on the FMU's periodic steady states, then measure its cyclic response and J there."""
         self.coupling.begin_trim()
-        result = _trim(self.fdm, self.coupling, initial, self.opts.progress, x0=x0)
+        result = _trim(self.fdm, self.coupling, initial, self.opts.progress, x0=_start(self.opts, x0))
         self.cyclic = trim_derivatives(self.coupling)
         return result
 

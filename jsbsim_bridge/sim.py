@@ -62,6 +62,7 @@ class RunOptions:
     rotor: str = "fgrotor"  # "blade-element", "fmu": the main rotor (rotor_kinds.ROTOR_KINDS; the CLI defaults to fmu)
     rotor_step_s: float = ROTOR_STEP_S  # the rotor FMU's internal step [s] (rotor_fmu_kind)
     fgrotor_hinge_offset_ft: float | None = None  # FGRotor's hinge offset replaced (aircraft.derive; trim_table)
+    trim_start: tuple | None = None  # the trim's start (4 trim commands, θ, φ [rad]; None: trim.trim's default)
     #: False: no ground under the main rotor (FGRotor's ground effect off, the rotor FMU fed no ground plane): the
     #: ground-effect flights' reference out of ground effect at the same height (ground_flights.py)
     ground: bool = True

@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import sys
 import tempfile
 from pathlib import Path
 
@@ -37,9 +38,11 @@ HP_FTLBF_S = 550.0
 
 
 def trim_point(rotor: str, speed_kt: float, odd: int, even: int | None, fmu_cache: Path | None = None,
-               progress: bool | None = False, hinge_offset_ft: float | None = None) -> dict:  # fmt: skip
+               progress: bool | None = False, hinge_offset_ft: float | None = None,
+               start: dict | None = None) -> dict:  # fmt: skip
     """One level-flight trim at ``speed_kt`` with this main rotor (``hinge_offset_ft``: FGRotor's replaced): its
-    controls, attitudes, power, iterations, residual, and the rotor FMU's ``trim_derivatives``."""
+    controls, attitudes, power, iterations, residual, and the rotor FMU's ``trim_derivatives``.  ``start``: a row of
+    this function (the same rotor at the previous speed) to start the Newton iterations from, as a sweep does."""
     from .scenario import Initial, find_scenario, load_scenario
     from .sim import RunOptions, prepare
 
@@ -47,8 +50,10 @@ def trim_point(rotor: str, speed_kt: float, odd: int, even: int | None, fmu_cach
     scenario = dataclasses.replace(base, name=f"trim_{speed_kt:g}kt", afcs=False, fixed_rpm=True,
                                    initial=Initial(ALTITUDE_FT, speed_kt))  # fmt: skip
     with tempfile.TemporaryDirectory(prefix="rotor_inflow_trim_") as work:
+        x0 = None if start is None else (*(start["controls"][c] for c in CONTROL_ORDER),
+                                         math.radians(start["theta_deg"]), math.radians(start["phi_deg"]))  # fmt: skip
         opts = RunOptions(out=Path(work) / "out", rotor=rotor, odd=odd, even=even, progress=progress,
-                          fgrotor_hinge_offset_ft=hinge_offset_ft)  # fmt: skip
+                          fgrotor_hinge_offset_ft=hinge_offset_ft, trim_start=x0)  # fmt: skip
         if fmu_cache is not None:
             opts.fmu_cache = fmu_cache
         fdm, main, result, _ = prepare(scenario, opts, Path(work))
@@ -68,7 +73,10 @@ def trim_point(rotor: str, speed_kt: float, odd: int, even: int | None, fmu_cach
 
 
 def compare(fg: dict, fmu: dict) -> dict:
-    """The differences of one speed: controls in % of travel (FMU − FGRotor), power in % of FGRotor's."""
+    """The differences of one speed: controls in % of travel (FMU − FGRotor), power in % of FGRotor's; None when
+    either trim failed."""
+    if "failed" in fg or "failed" in fmu:
+        return None
     d = {c: 100.0 * (fmu["controls"][c] - fg["controls"][c]) / TRAVEL[c] for c in CONTROL_ORDER}
     d["power"] = 100.0 * (fmu["power_hp"] - fg["power_hp"]) / fg["power_hp"]
     d["met"] = all(abs(d[c]) <= CONTROL_TOLERANCE_PCT for c in ("collective", "longitudinal", "lateral")) and abs(
@@ -78,15 +86,45 @@ def compare(fg: dict, fmu: dict) -> dict:
 
 def trim_table(speeds=SPEEDS_KT, odd: int = 12, even: int | None = 8, fmu_cache: Path | None = None,
                progress: bool | None = False) -> list[dict]:  # fmt: skip
-    """Both rotors' trims at each speed and their differences: one row per speed."""
-    rows = []
+    """Both rotors' trims at each speed and their differences: one row per speed.  The first speed's trims start from
+    the trim's default (as ``rotor-inflow sim`` does), each later one from the same rotor's at the speed before."""
+    rows: list[dict] = []
+    last: dict[str, dict] = {}  # each kind's last trim that converged: the next speed starts from it (a sweep)
     for v in speeds:
-        fg = trim_point("fgrotor", v, odd, even, fmu_cache, progress)
-        fg0 = trim_point("fgrotor", v, odd, even, fmu_cache, progress, hinge_offset_ft=0.0)
-        fmu = trim_point("fmu", v, odd, even, fmu_cache, progress)
-        rows.append({"speed_kt": v, "fgrotor": fg, "fgrotor_e0": fg0, "fmu": fmu, "difference": compare(fg, fmu),
-                     "difference_e0": compare(fg0, fmu)})  # fmt: skip
+        row: dict = {"speed_kt": v}
+        for kind, rotor, e in (("fgrotor", "fgrotor", None), ("fgrotor_e0", "fgrotor", 0.0), ("fmu", "fmu", None)):
+            row[kind] = _trim_or_failure(rotor, v, odd, even, fmu_cache, progress, e, last.get(kind))
+            if "failed" not in row[kind]:
+                last[kind] = row[kind]
+            print(f"trim-table: {v:g} kt, {kind}: " + (row[kind]["failed"] if "failed" in row[kind] else
+                  f"{row[kind]['iterations']} iterations"), file=sys.stderr)  # fmt: skip
+        row["difference"] = compare(row["fgrotor"], row["fmu"])
+        row["difference_e0"] = compare(row["fgrotor_e0"], row["fmu"])
+        rows.append(row)
     return rows
+
+
+def _trim_or_failure(rotor, v, odd, even, fmu_cache, progress, hinge_offset_ft, start) -> dict:
+    """``trim_point``'s row, or ``{"failed": the trim's message}`` when there is no trim (shown in the table).  A trim
+    that fails from the previous speed's is tried once more through the speed halfway (a continuation step of half
+    the size, the usual cure when the step between speeds leaves Newton's basin); ``halfway_kt`` records it."""
+    from .trim import TrimError
+
+    def point(speed, x):
+        return trim_point(rotor, speed, odd, even, fmu_cache, progress, hinge_offset_ft=hinge_offset_ft, start=x)
+
+    try:
+        return point(v, start)
+    except TrimError as exc:
+        if start is None:
+            return {"rotor": rotor, "speed_kt": v, "failed": str(exc)}
+        first = str(exc)
+    half = 0.5 * (start["speed_kt"] + v)
+    try:
+        row = point(v, point(half, start))
+    except TrimError as exc:
+        return {"rotor": rotor, "speed_kt": v, "failed": f"{first}; through {half:g} kt: {exc}"}
+    return {**row, "halfway_kt": half}
 
 
 def markdown(rows: list[dict]) -> str:
@@ -97,18 +135,25 @@ def markdown(rows: list[dict]) -> str:
     first, second = [], []
     for r in rows:
         fg, f0, fm, d, d0 = r["fgrotor"], r["fgrotor_e0"], r["fmu"], r["difference"], r["difference_e0"]
-        cells = [f"{r['speed_kt']:g}"]
-        for c in ("collective", "longitudinal", "lateral"):
-            cells.append(f"{fg['controls'][c]:.3f} / {fm['controls'][c]:.3f} ({d[c]:+.1f} %)")
-        cells.append(f"{fg['power_hp']:.0f} / {fm['power_hp']:.0f} ({d['power']:+.1f} %)")
-        cells.append("yes" if d["met"] else "**no**")
-        first.append(cells)
+        v = f"{r['speed_kt']:g}"
+        if d is None:
+            who = " and ".join(n for n, x in (("FGRotor", fg), ("the rotor FMU", fm)) if "failed" in x)
+            first.append([v, f"no trim ({who})", "", "", "", "**no**"])
+        else:
+            cells = [v]
+            for c in ("collective", "longitudinal", "lateral"):
+                cells.append(f"{fg['controls'][c]:.3f} / {fm['controls'][c]:.3f} ({d[c]:+.1f} %)")
+            cells.append(f"{fg['power_hp']:.0f} / {fm['power_hp']:.0f} ({d['power']:+.1f} %)")
+            cells.append("yes" if d["met"] else "**no**")
+            first.append(cells)
         cyc = fm.get("cyclic")
-        second.append([f"{r['speed_kt']:g}", *(f"{d0[c]:+.1f} %" for c in ("collective", "longitudinal", "lateral")),
-                       f"{d0['power']:+.1f} %", f"{d['pedal']:+.1f} % / {d0['pedal']:+.1f} %",
-                       " / ".join(f"{x['theta_deg']:+.1f}" for x in (fg, f0, fm)),
-                       " / ".join(f"{x['phi_deg']:+.1f}" for x in (fg, f0, fm)),
-                       " / ".join(str(x["iterations"]) for x in (fg, f0, fm)),
+        ok = (fg, f0, fm)
+        second.append([v, *((f"{d0[c]:+.1f} %" for c in ("collective", "longitudinal", "lateral")) if d0 else
+                            ("no trim",) * 3), f"{d0['power']:+.1f} %" if d0 else "no trim",
+                       (f"{d['pedal']:+.1f} %" if d else "—") + " / " + (f"{d0['pedal']:+.1f} %" if d0 else "—"),
+                       " / ".join("—" if "failed" in x else f"{x['theta_deg']:+.1f}" for x in ok),
+                       " / ".join("—" if "failed" in x else f"{x['phi_deg']:+.1f}" for x in ok),
+                       " / ".join("none" if "failed" in x else str(x["iterations"]) for x in ok),
                        f"{cyc['lag_1c_deg']:.1f} / {cyc['lag_1s_deg']:.1f}" if cyc else "—"])  # fmt: skip
     a = markdown_table(["V [kt]", "collective FGRotor / FMU (Δ)", "longitudinal", "lateral", "power [hp]",
                         "±5 % / ±10 %"], first)  # fmt: skip
@@ -120,11 +165,12 @@ def markdown(rows: list[dict]) -> str:
 
 def write_doc(doc: Path, table: str) -> None:
     """Replace what lies between the BEGIN and END lines of ``doc`` by ``table``."""
-    text = doc.read_text()
-    i, j = text.find(BEGIN), text.find(END)
-    if i < 0 or j < i:
-        raise InflowConfigError(f"{doc} has no {BEGIN} ... {END} lines to put the trim table between")
-    doc.write_text(text[: i + len(BEGIN)] + "\n" + table + "\n" + text[j:])
+    from inflow_core.cli.tables import replace_between
+
+    try:
+        replace_between(doc, BEGIN, END, table)
+    except ValueError as exc:
+        raise InflowConfigError(str(exc)) from None
 
 
 def register(sub) -> None:
