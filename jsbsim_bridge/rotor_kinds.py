@@ -34,6 +34,7 @@ from .rotor_fmu_kind import AFCS_GAIN_SCALES, ROTOR_STEP_S, RotorFmuCoupling, tr
 from .scenario import Initial
 from .trim import TrimResult, trim
 from .trim import residual as trim_residual
+from .units import body_to_hub_vector
 
 #: the FMU's disk grid for the blade-element rotor (radii × azimuths): its elements' inflow is interpolated from it,
 #: so the azimuths resolve the harmonics the rotor's loads excite (the default 8 would alias them)
@@ -91,8 +92,9 @@ class MainRotor(ABC):
         return self.coupling.fmu.path if self.coupling.fmu is not None else None
 
     @abstractmethod
-    def trim(self, initial: Initial) -> TrimResult:
-        """Trim the aircraft at ``initial`` with this rotor; the aircraft is left settled at the trim point."""
+    def trim(self, initial: Initial, x0=None) -> TrimResult:
+        """Trim the aircraft at ``initial`` with this rotor from ``x0`` (the trim's six unknowns; None: its
+        default start); the aircraft is left settled at the trim point."""
 
     def configure_afcs(self, checked_set: Callable[[str, float], None]) -> None:  # noqa: B027 - a hook
         """After the common AFCS set-up (``sim.prepare``): the gain changes this rotor needs (none by default)."""
@@ -133,6 +135,12 @@ class MainRotor(ABC):
         """Q Ω of the main rotor [ft·lbf/s], for the rotor-speed model."""
         return self.coupling.main_rotor_power_ftlbf_s()
 
+    def main_rotor_thrust_lbf(self) -> float:
+        """The main rotor's thrust [lbf]: the hub force applied (``bridge/rotor-force-*``) up the shaft, −z in hub
+        axes (FGRotor's kind: its own thrust)."""
+        force = [n.get_double_value() for n in self.coupling.force_nodes]
+        return -body_to_hub_vector(self.coupling.frame_hub, force)[2]
+
     def report(self) -> dict | None:
         """What the summary records of this rotor besides the common keys (None: nothing)."""
         return None
@@ -140,6 +148,12 @@ class MainRotor(ABC):
     def close(self) -> None:
         if self.coupling.fmu is not None:
             self.coupling.fmu.close()
+
+
+def _start(opts, x0):
+    """The trim's start: ``x0`` (a repeated trim, ``sim.trim_initial``), else the run's ``trim_start`` (the
+    trim table's sweep), else None (the trim's default)."""
+    return x0 if x0 is not None else getattr(opts, "trim_start", None)
 
 
 def _trim(fdm, coupling, initial: Initial, show_progress, x0=None, desc: str = "trim") -> TrimResult:
@@ -158,12 +172,16 @@ class FGRotorMain(MainRotor):
         fmu = inflow_fmu(geom, opts, rate_hz, FGROTOR_GRID) if opts.mode == "fmu" else None
         self.coupling = Coupling(fdm, fmu, geom, mode=opts.mode)
 
-    def trim(self, initial: Initial) -> TrimResult:
+    def trim(self, initial: Initial, x0=None) -> TrimResult:
         self.coupling.begin_trim()
-        return _trim(self.fdm, self.coupling, initial, self.opts.progress, x0=getattr(self.opts, "trim_start", None))
+        return _trim(self.fdm, self.coupling, initial, self.opts.progress, x0=_start(self.opts, x0))
 
     def before_run(self, t: float, dt: float) -> None:
         self.coupling.frame(t, dt)
+
+    def main_rotor_thrust_lbf(self) -> float:
+        """FGRotor's thrust (``propulsion/engine/thrust-lbs``) [lbf]."""
+        return self.coupling.nodes.thrust.get_double_value()
 
     @property
     def warms_up(self) -> bool:  # the FMU's step and the downwash it writes: all undone or written again
@@ -183,11 +201,11 @@ class BladeElementMain(MainRotor):
         fmu = inflow_fmu(geom, opts, rate_hz, BE_GRID)
         self.coupling = BladeElementCoupling(fdm, fmu, geom, opts.odd, opts.even, BE_GRID, 1.0 / rate_hz)
 
-    def trim(self, initial: Initial) -> TrimResult:
+    def trim(self, initial: Initial, x0=None) -> TrimResult:
         """Trim, decouple the cyclic at the trim point (``BladeElementCoupling.refine_mixing``), trim again."""
         c = self.coupling
         c.begin_trim()
-        result = _trim(self.fdm, c, initial, self.opts.progress)
+        result = _trim(self.fdm, c, initial, self.opts.progress, x0=x0)
         x = np.array([*result.controls, result.theta_rad, result.phi_rad])
         ic = {"altitude_ft": initial.altitude_ft, "speed_kt": initial.speed_kt, "heading_deg": initial.heading_deg,
               "climb_fpm": initial.climb_fpm}  # fmt: skip
@@ -217,14 +235,15 @@ class RotorFmuMain(MainRotor):
             raise BridgeError("the rotor FMU gives the downwash itself: it needs --coupling fmu")
         rotor = rotor_description()
         spec = rotor_fmu_spec(geom, rotor, opts.odd, opts.even, getattr(opts, "rotor_step_s", ROTOR_STEP_S))
-        self.coupling = RotorFmuCoupling(fdm, RotorFmu(cached_fmu(spec, opts.fmu_cache, opts.progress)), geom, rotor)
+        self.coupling = RotorFmuCoupling(fdm, RotorFmu(cached_fmu(spec, opts.fmu_cache, opts.progress)), geom, rotor,
+                                         ground=getattr(opts, "ground", True))  # fmt: skip
         #: ``rotor_fmu_kind.trim_derivatives`` at the trim point: the flapping's phase behind the cyclic, J
         self.cyclic: dict | None = None
 
-    def trim(self, initial: Initial) -> TrimResult:
+    def trim(self, initial: Initial, x0=None) -> TrimResult:
         """Trim on the FMU's periodic steady states, then measure its cyclic response and J there."""
         self.coupling.begin_trim()
-        result = _trim(self.fdm, self.coupling, initial, self.opts.progress, x0=getattr(self.opts, "trim_start", None))
+        result = _trim(self.fdm, self.coupling, initial, self.opts.progress, x0=_start(self.opts, x0))
         self.cyclic = trim_derivatives(self.coupling)
         return result
 
@@ -237,8 +256,11 @@ class RotorFmuMain(MainRotor):
         self.coupling.frame(t, dt)
 
     def report(self) -> dict:
-        """summary.json's ``rotor_fmu``: the internal step and the trim point's ``trim_derivatives``."""
-        return {"internal_step_s": self.coupling.fmu.step_s, **(self.cyclic or {})}
+        """summary.json's ``rotor_fmu``: the internal step, the trim point's ``trim_derivatives`` and, with the
+        ground, the frames whose ground normal was clamped to the FMU's tilt limit (``ground.clamp_tilt``)."""
+        ground = self.coupling.ground
+        extra = {"ground_tilt_clamped_frames": ground.tilt_clamps} if ground is not None else {}
+        return {"internal_step_s": self.coupling.fmu.step_s, **(self.cyclic or {}), **extra}
 
 
 #: the ``--rotor`` names and their kinds

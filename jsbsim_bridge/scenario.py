@@ -20,7 +20,9 @@ File layout (``scenarios/*.toml``)::
     power_off_at_s = 5.0           # optional, in [0, duration_s]: engine power cut (autorotation entry);
                                    #   needs fixed_rpm = false, since a held rotor speed cannot decay
     [initial]                      # required table
-    altitude_ft = 500.0            # required, in [0, 20000]
+    altitude_ft = 500.0            # the CG's altitude above sea level, in [0, 20000]; or, in its place,
+    wheel_height_ft = 5.0          #   the lowest gear contact's height above the terrain at the trimmed
+                                   #   attitude, in (0, 20000] (the bridge finds the CG's altitude: sim.py)
     speed_kt = 0.0                 # required, true airspeed in [0, 140]
     heading_deg = 0.0              # optional, in [0, 360), default 0
     climb_fpm = 0.0                # optional, any finite number, default 0 (e.g. -300 for a slow vertical descent)
@@ -28,7 +30,7 @@ File layout (``scenarios/*.toml``)::
     control = "collective"         # "collective", "lateral", "longitudinal" or "pedal"
     t_s = [0.0, 1.0, 1.5]          # finite, strictly increasing, at least one point
     value = [0.0, 0.05, 0.05]      # same length as t_s, each in [-1, 1]
-    [pilot.<hold>]                 # optional closed-loop holds: speed, pitch, roll, heading, height (PILOT_HOLDS)
+    [pilot.<hold>]                 # optional closed-loop holds: speed, pitch, roll, heading, height, lateral_speed
     t_s = [0.0, 40.0]              # optional target track (absent: hold the value at t = 0), with
     target_kt = [0.0, 100.0]       #   target_kt (speed), target_deg (pitch, roll, heading) or target_ft (height)
     kp = 0.05                      # gains >= 0 and limits: see PILOT_GAINS and docs/scenarios.md
@@ -79,6 +81,7 @@ __all__ = [
     "PilotConfig",
     "PilotHold",
     "SpeedHold",
+    "LateralSpeedHold",
     "TargetTrack",
     "Scenario",
     "ScenarioError",
@@ -97,7 +100,7 @@ SCENARIO_PACKAGE = "rotor_inflow_scenarios"
 
 _TOP_KEYS = ("name", "description", "duration_s", "rate_hz", "budget_us", "on_miss", "afcs", "fixed_rpm",
              "power_off_at_s", "initial", "input", "pilot")  # fmt: skip
-_INITIAL_KEYS = ("altitude_ft", "speed_kt", "heading_deg", "climb_fpm")
+_INITIAL_KEYS = ("altitude_ft", "speed_kt", "heading_deg", "climb_fpm", "wheel_height_ft")
 _INPUT_KEYS = ("control", "t_s", "value")
 _MISSING: Any = object()
 
@@ -109,12 +112,15 @@ class ScenarioError(InflowConfigError):
 
 @dataclass(frozen=True)
 class Initial:
-    """The flight state the bridge trims the aircraft to at t = 0."""
+    """The flight state the bridge trims the aircraft to at t = 0.  With ``wheel_height_ft`` (the skids' height
+    above the terrain) ``altitude_ft`` is 0 in the file's Initial and the bridge sets it from the gear's contact
+    points at the trimmed attitude (``sim.trim_at_wheel_height``)."""
 
     altitude_ft: float
     speed_kt: float
     heading_deg: float = 0.0
     climb_fpm: float = 0.0
+    wheel_height_ft: float | None = None
 
 
 @dataclass(frozen=True)
@@ -170,17 +176,25 @@ PILOT_HOLDS: dict[str, tuple[str | None, str]] = {
     "roll": ("lateral", "target_deg"),
     "heading": ("pedal", "target_deg"),
     "height": ("collective", "target_ft"),
+    "lateral_speed": (None, "target_kt"),  # drives the roll hold's target
 }
 #: the gains of the stick holds, each in [0, 1] (stick, full travel 1, per unit of error): kp per deg (ft), kd per
 #: deg/s (ft/s) of the rate error, ki per deg·s (ft·s) of the integrated error; limit: |command| <= limit, in (0, 1]
 PILOT_GAINS = ("kp", "kd", "ki", "limit")
 #: the speed hold's: kp [deg of pitch attitude per kt], ki [deg per kt·s], each in [0, 10]; the attitude command's
-#: bounds pitch_min_deg < pitch_max_deg, each in [-45, 45], and its rate limit pitch_rate_limit_deg_s in (0, 60]
+#: bounds pitch_min_deg < pitch_max_deg, each in [-45, 45], and its rate limit pitch_rate_limit_deg_s in (0, 60];
+#: optional ``signed`` (a boolean, default false: SpeedHold.signed)
 SPEED_GAINS = ("kp", "ki", "pitch_min_deg", "pitch_max_deg", "pitch_rate_limit_deg_s")
+#: the lateral speed hold's (the roll hold's outer loop): kp [deg of roll attitude per kt], ki [deg per kt·s], each
+#: in [0, 10]; roll_limit_deg, the roll command's bound about the trimmed roll attitude, in (0, 45]; its rate limit
+#: roll_rate_limit_deg_s in (0, 60]
+LATERAL_SPEED_GAINS = ("kp", "ki", "roll_limit_deg", "roll_rate_limit_deg_s")
 #: the main rotors a [pilot.gains.<rotor>] table may name (the bridge's --rotor kinds, aircraft.ROTORS)
 ROTOR_NAMES = ("fgrotor", "blade-element", "fmu")
 #: the gains a [pilot.gains.<rotor>.<hold>] table may replace: a stick hold's, the speed hold's
 ROTOR_GAINS = {"stick": ("kp", "kd", "ki"), "speed": ("kp", "ki")}
+#: the holds of an outer loop (an attitude's target, no control of their own), whose rotor gains are ROTOR_GAINS's speed
+OUTER_HOLDS = ("speed", "lateral_speed")
 
 
 @dataclass(frozen=True)
@@ -204,6 +218,22 @@ class SpeedHold:
     pitch_min_deg: float
     pitch_max_deg: float
     pitch_rate_limit_deg_s: float
+    #: the speed flown as the CAS's forward part, CAS u/V_t (negative flying backwards), in place of the CAS (a
+    #: magnitude): a deceleration to a hover, where the CAS alone would read a backward drift as speed to lose
+    signed: bool = False
+
+
+@dataclass(frozen=True)
+class LateralSpeedHold:
+    """The lateral speed hold, the roll hold's outer loop: the air's sideways velocity at the CG [kt, right
+    positive] → roll-attitude command [deg], within ±roll_limit_deg of the trimmed roll attitude (a hover's
+    position held against drift)."""
+
+    target: TargetTrack | None
+    kp: float
+    ki: float
+    roll_limit_deg: float
+    roll_rate_limit_deg_s: float
 
 
 @dataclass(frozen=True)
@@ -215,12 +245,13 @@ class PilotConfig:
     roll: PilotHold | None = None
     heading: PilotHold | None = None
     height: PilotHold | None = None
+    lateral_speed: LateralSpeedHold | None = None
     #: rotor → hold → gain → value: the [pilot.gains.<rotor>.<hold>] tables (empty: the holds' gains for every rotor)
     gains: Mapping[str, Mapping[str, Mapping[str, float]]] = field(default_factory=dict, hash=False)
 
     def controls(self) -> dict[str, str]:
         """The controls the pilot drives → the hold that drives each."""
-        return {PILOT_HOLDS[h][0]: h for h in PILOT_HOLDS if h != "speed" and getattr(self, h) is not None}
+        return {PILOT_HOLDS[h][0]: h for h in PILOT_HOLDS if h not in OUTER_HOLDS and getattr(self, h) is not None}
 
     def for_rotor(self, rotor: str) -> PilotConfig:
         """The holds flown with this main rotor: its [pilot.gains.<rotor>] gains in place of the holds' own."""
@@ -316,10 +347,10 @@ class _Checker:
             raise self.fail(prefix + key, value, "empty", allowed)
         return value
 
-    def boolean(self, table: Mapping[str, Any], key: str, default: bool) -> bool:
-        value = self._raw(table, key, "", default, "true or false")
+    def boolean(self, table: Mapping[str, Any], key: str, default: bool, prefix: str = "") -> bool:
+        value = self._raw(table, key, prefix, default, "true or false")
         if not isinstance(value, bool):
-            raise self.fail(key, value, f"not a boolean but {_kind(value)}", "true or false")
+            raise self.fail(prefix + key, value, f"not a boolean but {_kind(value)}", "true or false")
         return value
 
     def integer_choice(self, table: Mapping[str, Any], key: str, choices: tuple[int, ...], default: int) -> int:
@@ -364,6 +395,7 @@ def _kind(value: Any) -> str:
 
 
 _ALTITUDE_FT = _Interval(0.0, 20000.0)
+_WHEEL_HEIGHT_FT = _Interval(0.0, 20000.0, lo_closed=False)
 _SPEED_KT = _Interval(0.0, 140.0)
 _HEADING_DEG = _Interval(0.0, 360.0, hi_closed=False)
 _DURATION_S = _Interval(0.0, 3600.0, lo_closed=False)
@@ -413,8 +445,19 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
 
     init = c.table(doc, "initial")  # absent: {}, so the first required key below is reported missing
     c.keys(init, _INITIAL_KEYS, "initial.")
+    wheel_height_ft = None
+    if "wheel_height_ft" in init:
+        if "altitude_ft" in init:
+            raise c.fail("initial.wheel_height_ft", init["wheel_height_ft"], "given with initial.altitude_ft",
+                         "one of initial.altitude_ft (the CG's altitude) and initial.wheel_height_ft")  # fmt: skip
+        wheel_height_ft = c.number(init, "wheel_height_ft", _WHEEL_HEIGHT_FT, "initial.")
+    altitude_ft = 0.0
+    if wheel_height_ft is None:
+        allowed = f"a number in {_ALTITUDE_FT} (or initial.wheel_height_ft in its place)"
+        altitude_ft = c.number(init, "altitude_ft", _ALTITUDE_FT, "initial.", what=allowed)
     initial = Initial(
-        altitude_ft=c.number(init, "altitude_ft", _ALTITUDE_FT, "initial."),
+        altitude_ft=altitude_ft,
+        wheel_height_ft=wheel_height_ft,
         speed_kt=c.number(init, "speed_kt", _SPEED_KT, "initial."),
         heading_deg=c.number(init, "heading_deg", _HEADING_DEG, "initial.", default=0.0),
         climb_fpm=c.number(init, "climb_fpm", None, "initial.", default=0.0),
@@ -459,12 +502,13 @@ def _track(c: _Checker, raw: Mapping[str, Any], prefix: str, value_key: str,
 
 #: the targets' ranges: speed [kt], pitch and roll attitude, heading [deg], height [ft]
 _TARGETS = {"speed": _Interval(0.0, 200.0), "pitch": _Interval(-45.0, 45.0), "roll": _Interval(-60.0, 60.0),
-            "heading": _HEADING_DEG, "height": _ALTITUDE_FT}  # fmt: skip
+            "heading": _HEADING_DEG, "height": _ALTITUDE_FT, "lateral_speed": _Interval(-60.0, 60.0)}  # fmt: skip
 _STICK_GAIN = _Interval(0.0, 1.0)
 _STICK_LIMIT = _Interval(0.0, 1.0, lo_closed=False)
 _SPEED_GAIN = _Interval(0.0, 10.0)
 _PITCH_BOUND_DEG = _Interval(-45.0, 45.0)
 _PITCH_RATE = _Interval(0.0, 60.0, lo_closed=False)
+_ROLL_LIMIT_DEG = _Interval(0.0, 45.0, lo_closed=False)
 
 
 def _target(c: _Checker, raw: Mapping[str, Any], hold: str, prefix: str) -> TargetTrack | None:
@@ -491,7 +535,7 @@ def _pilot(c: _Checker, doc: Mapping[str, Any]) -> PilotConfig | None:
         raw = c.table(table, hold, "pilot.")
         target_key = PILOT_HOLDS[hold][1]
         if hold == "speed":
-            c.keys(raw, ("t_s", target_key, *SPEED_GAINS), prefix)
+            c.keys(raw, ("t_s", target_key, *SPEED_GAINS, "signed"), prefix)
             lo = c.number(raw, "pitch_min_deg", _PITCH_BOUND_DEG, prefix)
             hi = c.number(raw, "pitch_max_deg", _PITCH_BOUND_DEG, prefix)
             if hi <= lo:
@@ -500,7 +544,15 @@ def _pilot(c: _Checker, doc: Mapping[str, Any]) -> PilotConfig | None:
             holds[hold] = SpeedHold(target=_target(c, raw, hold, prefix), kp=c.number(raw, "kp", _SPEED_GAIN, prefix),
                                     ki=c.number(raw, "ki", _SPEED_GAIN, prefix), pitch_min_deg=lo, pitch_max_deg=hi,
                                     pitch_rate_limit_deg_s=c.number(raw, "pitch_rate_limit_deg_s", _PITCH_RATE,
-                                                                    prefix))  # fmt: skip
+                                                                    prefix),
+                                    signed=c.boolean(raw, "signed", False, prefix))  # fmt: skip
+        elif hold == "lateral_speed":
+            c.keys(raw, ("t_s", target_key, *LATERAL_SPEED_GAINS), prefix)
+            holds[hold] = LateralSpeedHold(_target(c, raw, hold, prefix), kp=c.number(raw, "kp", _SPEED_GAIN, prefix),
+                                           ki=c.number(raw, "ki", _SPEED_GAIN, prefix),
+                                           roll_limit_deg=c.number(raw, "roll_limit_deg", _ROLL_LIMIT_DEG, prefix),
+                                           roll_rate_limit_deg_s=c.number(raw, "roll_rate_limit_deg_s", _PITCH_RATE,
+                                                                          prefix))  # fmt: skip
         else:
             c.keys(raw, ("t_s", target_key, *PILOT_GAINS), prefix)
             kp, kd, ki = (c.number(raw, k, _STICK_GAIN, prefix) for k in ("kp", "kd", "ki"))
@@ -514,6 +566,14 @@ def _pilot(c: _Checker, doc: Mapping[str, Any]) -> PilotConfig | None:
             key = "t_s" if "t_s" in table["pitch"] else "target_deg"
             raise c.fail(f"pilot.pitch.{key}", table["pitch"][key], "a pitch target with [pilot.speed] on",
                          "no t_s or target_deg in [pilot.pitch] when [pilot.speed] sets its target")  # fmt: skip
+    if "lateral_speed" in holds:
+        if "roll" not in holds:
+            raise c.fail("pilot.lateral_speed", dict(table["lateral_speed"]), "a lateral speed hold without a roll "
+                         "hold", "[pilot.lateral_speed] with [pilot.roll] (its inner loop)")  # fmt: skip
+        if holds["roll"].target is not None:
+            key = "t_s" if "t_s" in table["roll"] else "target_deg"
+            raise c.fail(f"pilot.roll.{key}", table["roll"][key], "a roll target with [pilot.lateral_speed] on",
+                         "no t_s or target_deg in [pilot.roll] when [pilot.lateral_speed] sets its target")  # fmt: skip
     return PilotConfig(**holds, gains=_rotor_gains(c, table, holds))
 
 
@@ -528,8 +588,8 @@ def _rotor_gains(c: _Checker, table: Mapping[str, Any], holds: Mapping[str, Any]
         for hold in per:
             prefix = f"pilot.gains.{rotor}.{hold}."
             g = c.table(per, hold, f"pilot.gains.{rotor}.")
-            allowed, interval = (ROTOR_GAINS["speed"], _SPEED_GAIN) if hold == "speed" else (ROTOR_GAINS["stick"],
-                                                                                              _STICK_GAIN)  # fmt: skip
+            outer = hold in OUTER_HOLDS
+            allowed, interval = (ROTOR_GAINS["speed"], _SPEED_GAIN) if outer else (ROTOR_GAINS["stick"], _STICK_GAIN)
             c.keys(g, allowed, prefix)
             out.setdefault(rotor, {})[hold] = {k: c.number(g, k, interval, prefix) for k in g}
     return out
