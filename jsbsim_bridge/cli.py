@@ -34,6 +34,9 @@ def register(sub) -> None:
     p.add_argument("--no-ground", action="store_true",
                    help="no ground under the main rotor (FGRotor's ground effect off, the rotor FMU fed no ground): "
                         "the reference out of ground effect at the same height")  # fmt: skip
+    p.add_argument("--vrs", choices=("baseline", "empirical"), default=None,
+                   help="the rotor FMU's mass-flow law through the vortex-ring state: Johnson's baseline or empirical "
+                        "curve (default: momentum theory; docs/theory.md §7.6)")  # fmt: skip
     p.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s]")
     p.add_argument("--quiet", action="store_true",
                    help="no progress of the trim and the flight on stderr (shown only on a terminal anyway)")
@@ -133,6 +136,10 @@ def run_sim(args) -> int:
                       progress=False if quiet else None, ground=not getattr(args, "no_ground", False))  # fmt: skip
     if step is not None:
         opts.rotor_step_s = step
+    vrs = getattr(args, "vrs", None)
+    if vrs is not None and rotor != "fmu":
+        raise InflowConfigError(f"--vrs {vrs}: a mass-flow law of the rotor FMU (--rotor fmu), not of {rotor}")
+    opts.vrs = vrs
     summary = run(scenario, opts)
     print(summary_text(summary, out))
     if "save_error" in summary:

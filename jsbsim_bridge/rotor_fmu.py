@@ -24,6 +24,7 @@ from rotor_inflow_fmu.variables import OUTPUTS, ROTOR_INPUTS, ROTOR_OUTPUTS
 
 from inflow_core.rotor.description import RotorDescription
 from inflow_core.rotor.load import find_rotor, load_rotor
+from inflow_core.vrs import VRS_MODELS
 
 from .aircraft import RotorGeometry
 from .coupling import PROBES, BridgeError, close_slave, fmu_spec
@@ -61,7 +62,7 @@ class RotorFmu:
     order (:data:`FMU_INPUTS`, then :data:`GROUND_INPUTS` if the FMU has the ground), outputs as a dict by name with
     each probe's (u, v, w) [m/s, hub axes] under its name."""
 
-    def __init__(self, path, instance_name: str = "rotor") -> None:
+    def __init__(self, path, instance_name: str = "rotor", vrs: str | None = None) -> None:
         self.path = str(path)
         md = read_model_description(self.path)
         vr = {v.name: v.valueReference for v in md.modelVariables}
@@ -89,6 +90,13 @@ class RotorFmu:
                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)  # fmt: skip
         self._call("fmi3InstantiateCoSimulation", self.fmu.instantiate)
         self._preview_key: tuple | None = None
+        #: the mass-flow law: None momentum theory, or one of inflow_core.vrs.VRS_MODELS (the FMU's fixed parameter
+        #: vrs_model, 1 + its index: docs/theory.md §7.6), set before initialisation as a fixed parameter must be
+        self.vrs = vrs
+        if vrs is not None:
+            if vrs not in VRS_MODELS:
+                raise BridgeError(f"vrs {vrs!r}: allowed None or one of {', '.join(VRS_MODELS)}")
+            self._call("fmi3SetFloat64", self.fmu.setFloat64, [vr["vrs_model"]], [1.0 + VRS_MODELS.index(vrs)])
 
     def _call(self, name: str, fn, *args):
         try:

@@ -235,7 +235,8 @@ class RotorFmuMain(MainRotor):
             raise BridgeError("the rotor FMU gives the downwash itself: it needs --coupling fmu")
         rotor = rotor_description()
         spec = rotor_fmu_spec(geom, rotor, opts.odd, opts.even, getattr(opts, "rotor_step_s", ROTOR_STEP_S))
-        self.coupling = RotorFmuCoupling(fdm, RotorFmu(cached_fmu(spec, opts.fmu_cache, opts.progress)), geom, rotor,
+        self.coupling = RotorFmuCoupling(fdm, RotorFmu(cached_fmu(spec, opts.fmu_cache, opts.progress),
+                                                             vrs=getattr(opts, "vrs", None)), geom, rotor,
                                          ground=getattr(opts, "ground", True))  # fmt: skip
         #: ``rotor_fmu_kind.trim_derivatives`` at the trim point: the flapping's phase behind the cyclic, J
         self.cyclic: dict | None = None

@@ -66,6 +66,7 @@ class RunOptions:
     #: False: no ground under the main rotor (FGRotor's ground effect off, the rotor FMU fed no ground plane): the
     #: ground-effect flights' reference out of ground effect at the same height (ground_flights.py)
     ground: bool = True
+    vrs: str | None = None  # the rotor FMU's mass-flow law (None: momentum theory; inflow_core.vrs.VRS_MODELS)
     duration_s: float | None = None
     progress: bool | None = None  # the trim's and the flight's progress on stderr; None: when it is a terminal
     fmu_cache: Path = field(default_factory=lambda: Path("build") / "fmu")
@@ -207,7 +208,7 @@ def run(scenario: Scenario, opts: RunOptions) -> dict:
     duration = opts.duration_s if opts.duration_s is not None else scenario.duration_s
     dt = 1.0 / scenario.rate_hz
     summary: dict = {"scenario": scenario.name, "rate_hz": scenario.rate_hz, "coupling": opts.mode, "rotor": opts.rotor,
-                     "truncation": [opts.odd, opts.even]}  # fmt: skip
+                     "truncation": [opts.odd, opts.even], "vrs": opts.vrs}  # fmt: skip
     pacer = recorder = pilot = None
     rt_info: dict = {}
     exit_reason = "completed"

@@ -181,3 +181,30 @@ def test_the_trim_converges_on_the_rotor_fmu_s_periodic_states(tmp_path, fmu_cac
         assert main.coupling.shaft_inertia_kgm2 == cyc["shaft_inertia_kgm2"]
     finally:
         main.close()
+
+
+def test_the_vrs_law_reaches_the_rotor_fmu_s_parameter_and_only_with_the_rotor_fmu(fmu_cache, monkeypatch):
+    """--vrs sets the rotor FMU's fixed parameter vrs_model before initialisation (1 baseline, 2 empirical, 0 without:
+    fmu/variables.py); a name outside inflow_core.vrs.VRS_MODELS is refused naming it, as is --vrs with FGRotor."""
+    import jsbsim_bridge.sim as sim
+    from jsbsim_bridge.cli import register, run_sim
+    from jsbsim_bridge.rotor_fmu import RotorFmu
+
+    path = next(fmu_cache.glob("*.fmu"))
+    for vrs, want in ((None, 0.0), ("baseline", 1.0), ("empirical", 2.0)):
+        f = RotorFmu(path, vrs=vrs)
+        try:
+            assert f.fmu.getFloat64([f.vr["vrs_model"]]) == [want], vrs
+        finally:
+            f.close()
+    with pytest.raises(BridgeError, match="vrs 'johnson'"):
+        RotorFmu(path, vrs="johnson")
+    seen = []
+    monkeypatch.setattr(sim, "run", lambda scenario, opts: seen.append(opts) or {"exit_reason": "completed"})
+    monkeypatch.setattr(sim, "summary_text", lambda summary, out: "")
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    assert run_sim(parser.parse_args(["sim", "hover", "--vrs", "empirical"])) == 0 and seen[-1].vrs == "empirical"
+    assert run_sim(parser.parse_args(["sim", "hover"])) == 0 and seen[-1].vrs is None
+    with pytest.raises(InflowConfigError, match="--vrs empirical"):
+        run_sim(parser.parse_args(["sim", "hover", "--rotor", "fgrotor", "--vrs", "empirical"]))
