@@ -81,11 +81,13 @@ def write_plots(frames_csv: Path, budget, out: Path) -> list[Path]:
 
 COMPARED = (("u_fps", "u [ft/s]"), ("v_fps", "v [ft/s]"), ("w_fps", "w [ft/s]"), ("phi_deg", "φ [°]"),
             ("theta_deg", "θ [°]"), ("psi_deg", "ψ [°]"), ("p_rps", "p [rad/s]"), ("q_rps", "q [rad/s]"),
-            ("lambda_0", "λ_0 [-]"))  # fmt: skip
+            ("lambda_0", "λ_0 [-]"), ("vdown_fps", "descent rate [ft/s]"), ("main_power_kw", "main-rotor power [kW]"),
+            ("h_ft", "h [ft]"))  # fmt: skip
 
 
 def compare_runs(runs: dict[str, Path], out: Path) -> Path:
-    """One figure of the body velocities, attitudes, rates and the FMU's λ_0 of several runs (their frames.csv
+    """One figure of the body velocities, attitudes, rates, the FMU's λ_0, the descent rate, the main rotor's power and
+    the height of several runs (their frames.csv
     folders by label): ``rotor-inflow sim ... --rotor fgrotor`` against ``--rotor blade-element``, say."""
     import matplotlib
 
@@ -93,7 +95,7 @@ def compare_runs(runs: dict[str, Path], out: Path) -> Path:
     import matplotlib.pyplot as plt
 
     data = {label: _read(Path(folder) / "frames.csv") for label, folder in runs.items()}
-    fig, axes = plt.subplots(3, 3, figsize=(12, 8), sharex=True)
+    fig, axes = plt.subplots(len(COMPARED) // 3, 3, figsize=(12, 10), sharex=True)
     for ax, (key, name) in zip(axes.ravel(), COMPARED, strict=True):
         for label, d in data.items():
             if d and key in d and d["t_s"].size:
