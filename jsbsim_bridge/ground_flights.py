@@ -9,7 +9,7 @@ height, density, weight and manoeuvre, so the ratio of the two powers is the gro
 The table (:func:`markdown`), per scenario and rotor, in the window of :data:`WINDOWS_S` (each scenario's hover
 nearest the ground): the hub's height z above the terrain (``ground_height_m``, ``ground.py``) and z/R, the main
 rotor's power with the ground and without, their ratio, and the ratios expected at constant thrust: Cheeseman &
-Bennett's (the image source of a rotor in hover, [CB57]) and the inflow core's own steady hover (its image,
+Bennett's (the image source of a rotor in hover, [CB55]) and the inflow core's own steady hover (its image,
 docs/validation.md's hover table) give the induced power's ratio r_i, so the whole power's is 1 − (1 − r_i) P_i/P,
 with P_i = T v_i the induced power of the flight without the ground (the profile power unchanged).
 Both rotors hold the same height and attitude in both flights (the pilot), so the thrust is the weight's in both.
@@ -21,9 +21,7 @@ Figures: ``ground_effect_power.png`` (each scenario's power against the hub's he
 the ground; the power a Hann-weighted mean over 1 s, SMOOTH_S) and ``ground_effect_ratio.png`` (the take-off's power
 ratio against z/R with Cheeseman & Bennett's).  ``--doc FILE`` rewrites the table between
 ``<!-- ground-effect:begin -->`` and ``<!-- ground-effect:end -->`` (docs/validation.md).
-
-[CB57] Cheeseman, I. C., Bennett, W. E., "The Effect of the Ground on a Helicopter Rotor in Forward Flight",
-ARC R&M 3021, 1957.
+[CB55]: inflow_core.references.
 """
 
 from __future__ import annotations
@@ -70,7 +68,7 @@ def window_mean(t: np.ndarray, y: np.ndarray, window: tuple[float, float]) -> fl
 
 
 def cheeseman_bennett(z_over_r):
-    """1 − (R/4z)²: the induced power's ratio in ground effect at constant thrust ([CB57], hover)."""
+    """1 − (R/4z)²: the induced power's ratio in ground effect at constant thrust ([CB55], hover)."""
     return 1.0 - (0.25 / np.asarray(z_over_r, float)) ** 2
 
 
