@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .rotor_bench import FRAME_S, collective_travel_rad, hover_trim, hub_weight_n
+from .rotor_bench import FRAME_S, collective_travel_rad, hover_trim, hub_weight_n, initialising
 
 #: the internal steps compared [s]: those the rule changes (at 1/120 s it is STAGE_REFRESH itself)
 STEPS_S = (1e-3, 1.0 / 240.0)
@@ -57,16 +57,8 @@ def manoeuvre(host: Path, path: Path, token: str, tmp: Path) -> np.ndarray:
 
 def hover(path: Path, theta_0: float) -> np.ndarray:
     """λ_0, λ_1c, λ_1s, λ_m, hub_force_z and shaft_power at each 120 Hz frame of HOVER_S of hover at θ_0 [rad]."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi3 import FMU3Slave
-
     names = ("lambda_0", "lambda_1c", "lambda_1s", "mean_inflow", "hub_force_z", "shaft_power")
-    md = read_model_description(str(path))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    with tempfile.TemporaryDirectory() as tmp:
-        fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(path), tmp), modelIdentifier="rotor_inflow")
-        fmu.instantiate()
-        fmu.enterInitializationMode(startTime=0.0)
+    with initialising(path) as (fmu, vr):
         fmu.setFloat64([vr["theta_0"]], [theta_0])
         fmu.exitInitializationMode()
         rows = []
@@ -74,7 +66,6 @@ def hover(path: Path, theta_0: float) -> np.ndarray:
             fmu.doStep(currentCommunicationPoint=k * FRAME_S, communicationStepSize=FRAME_S)
             rows.append(fmu.getFloat64([vr[n] for n in names]))
         fmu.terminate()
-        fmu.freeInstance()
     return np.array(rows)
 
 

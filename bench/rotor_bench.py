@@ -17,6 +17,7 @@ limit's; ``rotor_step_c_us_median`` is the fastest such step's (the bridge's cho
 
 from __future__ import annotations
 
+import contextlib
 import math
 import multiprocessing
 import re
@@ -113,9 +114,10 @@ def hub_weight_n(rotor) -> float:
     return fdm["inertia/weight-lbs"] * LBF_N - rotor.blades * rotor.mass.mass_kg * 9.80665
 
 
-def hover_trim(path: Path, target_n: float, theta0: float = 0.28) -> dict[str, float]:
-    """θ_0 [rad] at which the periodic steady state (initialisation, the FMU's own march) carries ``target_n`` up the
-    shaft in hover (secant iterations from a finite difference), and its shaft power [W]."""
+@contextlib.contextmanager
+def initialising(path: Path):
+    """The rotor FMU at ``path`` through fmpy's FMI 3, instantiated and in initialisation mode: (slave, value
+    references by name); freed on the way out."""
     from fmpy import extract, read_model_description
     from fmpy.fmi3 import FMU3Slave
 
@@ -124,24 +126,31 @@ def hover_trim(path: Path, target_n: float, theta0: float = 0.28) -> dict[str, f
     with tempfile.TemporaryDirectory() as tmp:
         fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(path), tmp), modelIdentifier="rotor_inflow")
         fmu.instantiate()
-        fmu.enterInitializationMode(startTime=0.0)
+        try:
+            fmu.enterInitializationMode(startTime=0.0)
+            yield fmu, vr
+        finally:
+            fmu.freeInstance()
+
+
+def hover_trim(path: Path, target_n: float, theta0: float = 0.28) -> dict[str, float]:
+    """θ_0 [rad] at which the periodic steady state (initialisation, the FMU's own march) carries ``target_n`` up the
+    shaft in hover (secant iterations from a finite difference), and its shaft power [W]."""
+    with initialising(path) as (fmu, vr):
 
         def thrust(theta: float) -> tuple[float, float]:
             fmu.setFloat64([vr["theta_0"]], [theta])
             fz, power = fmu.getFloat64([vr["hub_force_z"], vr["shaft_power"]])
             return -fz - target_n, power
 
-        try:
-            r0, _ = thrust(theta0)
-            theta1 = theta0 + 1e-3
-            r1, power = thrust(theta1)
-            for _ in range(8):
-                if abs(r1) <= TRIM_THRUST_TOLERANCE * target_n:
-                    break
-                theta0, theta1 = theta1, theta1 - r1 * (theta1 - theta0) / (r1 - r0)
-                r0, (r1, power) = r1, thrust(theta1)
-        finally:
-            fmu.freeInstance()
+        r0, _ = thrust(theta0)
+        theta1 = theta0 + 1e-3
+        r1, power = thrust(theta1)
+        for _ in range(8):
+            if abs(r1) <= TRIM_THRUST_TOLERANCE * target_n:
+                break
+            theta0, theta1 = theta1, theta1 - r1 * (theta1 - theta0) / (r1 - r0)
+            r0, (r1, power) = r1, thrust(theta1)
     if abs(r1) > TRIM_THRUST_TOLERANCE * target_n:
         raise RuntimeError(f"the hover trim of {path.name} did not converge (thrust residual {r1:g} N)")
     return {"theta_0_rad": theta1, "shaft_power_w": power}
